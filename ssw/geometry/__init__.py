@@ -1,0 +1,1 @@
+"""Geometry: shape tests (``shapes``) and exact ray casting (``raycast``)."""
