@@ -57,7 +57,10 @@ def _check(tp: Any, v: Any, key: str, source: str) -> Any:
         if origin is tuple and args:
             if len(v) != len(args):
                 raise fail(f"must have {len(args)} items, got {len(v)}")
-            return tuple(_check(a, x, f"{key}[{i}]", source) for i, (a, x) in enumerate(zip(args, v, strict=True)))
+            return tuple(
+                _check(a, x, f"{key}[{i}]", source)
+                for i, (a, x) in enumerate(zip(args, v, strict=True))
+            )
         return type(v)(v) if origin is list else tuple(v)
     if origin is dict:
         if not isinstance(v, dict):

@@ -44,7 +44,14 @@ class RobotModel:
 
 
 def _rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
     return np.array(
         [
             [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
@@ -136,7 +143,9 @@ def parse_urdf(path: str | os.PathLike[str], laser_link: str = "laser") -> Robot
     radius = float(np.hypot(allp[:, 0], allp[:, 1]).max())
     TL = pose(laser_link)
     if not wheel_r:
-        raise RobotModelError(f"{source}: no wheel links (cylinder collisions in links named *wheel*)")
+        raise RobotModelError(
+            f"{source}: no wheel links (cylinder collisions in links named *wheel*)"
+        )
     wr = float(np.mean(wheel_r))
     base_h = float(wr - min(pose(n)[2, 3] for n in links if "wheel" in n))
     return RobotModel(

@@ -76,7 +76,7 @@ class Wall:
     type: str = field(default="wall", init=False)
 
 
-Obstacle = Union[Circle, Box, Polygon, Wall]
+Obstacle = Union[Circle, Box, Polygon, Wall]  # noqa: UP007 (runtime alias on 3.10)
 OBSTACLE_TYPES: dict[str, type] = {"circle": Circle, "box": Box, "polygon": Polygon, "wall": Wall}
 
 
@@ -123,7 +123,12 @@ class Scene:
     robot: RobotSpec
     obstacles: tuple[Obstacle, ...] = ()
     pedestrians: tuple[PedestrianSpec, ...] = ()
-    bounds: tuple[float, float, float, float] = (-10.0, -10.0, 10.0, 10.0)  # xmin ymin xmax ymax [m]
+    bounds: tuple[float, float, float, float] = (
+        -10.0,
+        -10.0,
+        10.0,
+        10.0,
+    )  # xmin ymin xmax ymax [m]
     dt: float = 0.05  # control step [s]
     time_limit_s: float = 25.0
     goal_tolerance_m: float = 0.3
@@ -364,7 +369,9 @@ def _parse_scene(data: Any, source: str) -> Scene:
     d = p.obj(data, "", _SCENE_REQUIRED, _SCENE_OPTIONAL)
     version = p.integer(d["version"], "version")
     if version != SCENE_VERSION:
-        raise p.fail("version", f"unsupported scene version {version} (this ssw reads {SCENE_VERSION})")
+        raise p.fail(
+            "version", f"unsupported scene version {version} (this ssw reads {SCENE_VERSION})"
+        )
     r = p.obj(d["robot"], "robot", {"start", "goal"}, set())
     robot = RobotSpec(
         start=p.vec(r["start"], "robot.start", 3),  # type: ignore[arg-type]

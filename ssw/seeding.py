@@ -37,4 +37,6 @@ def scene_rng(seed: int) -> np.random.Generator:
 
 def spawn(rng: np.random.Generator, n: int) -> list[np.random.Generator]:
     """n independent child generators (via the bit generator's SeedSequence)."""
-    return [np.random.Generator(type(rng.bit_generator)(s)) for s in rng.bit_generator.seed_seq.spawn(n)]
+    return [
+        np.random.Generator(type(rng.bit_generator)(s)) for s in rng.bit_generator.seed_seq.spawn(n)
+    ]

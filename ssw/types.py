@@ -50,7 +50,9 @@ class WorldState:
     collision: bool  # robot footprint overlaps anything this step
     collided_with: str | None  # "obstacle" | "pedestrian" | None
     nearest_obstacle_m: float  # clearance from robot footprint to the nearest static obstacle [m]
-    nearest_pedestrian_m: float  # clearance from robot footprint to the nearest active pedestrian [m]
+    nearest_pedestrian_m: (
+        float  # clearance from robot footprint to the nearest active pedestrian [m]
+    )
     robot_radius: float  # r_i [m]
     fault: bool = False  # backend fault (3D: flipped / left the floor)
 

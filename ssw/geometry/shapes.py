@@ -146,10 +146,13 @@ class StaticMap:
         points = np.atleast_2d(np.asarray(points, dtype=float))
         best = np.full(len(points), np.inf)
         if len(self.circles):
-            dc = np.hypot(
-                points[:, None, 0] - self.circles[None, :, 0],
-                points[:, None, 1] - self.circles[None, :, 1],
-            ) - self.circles[None, :, 2]
+            dc = (
+                np.hypot(
+                    points[:, None, 0] - self.circles[None, :, 0],
+                    points[:, None, 1] - self.circles[None, :, 1],
+                )
+                - self.circles[None, :, 2]
+            )
             best = np.minimum(best, dc.min(axis=1))
         for v in self.polygons:
             best = np.minimum(best, polygon_signed_distance(points, v))
