@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 import os
 import tempfile
 from dataclasses import dataclass, field, fields, replace
@@ -24,12 +25,61 @@ SCENE_VERSION = 1
 #: Pedestrian body shapes the laser can see. The ORCA crowd always uses the bounding circle
 #: (``radius``); the shape only changes what the laser and the 3D world draw.
 #: circle: disc of ``radius``; ellipse: semi-axes (0.6 r along the walking direction, r across);
-#: box: rectangle 1.2 r x 2 r (along x across); legs: two discs of 0.35 r, 0.55 r either side.
+#: box: rectangle 1.2 r x 1.6 r (along x across; its corners lie on the bounding circle); legs: two discs of 0.35 r, 0.55 r either side.
 PED_SHAPES = ("circle", "ellipse", "box", "legs")
 
 
 class SceneError(ValueError):
-    """A malformed scene; the message is one line: ``<source>: <field>: <problem>``."""
+    """A malformed scene; the message is one line: ``<source>: <field>: <problem>``.
+
+    Line breaks that come from the file (e.g. in an unknown key) are escaped, so the message
+    stays one line whatever the file holds.
+    """
+
+    def __init__(self, message: str) -> None:
+        super().__init__(one_line(message))
+
+
+def one_line(text: str) -> str:
+    """``text`` with CR/LF and other control characters escaped (messages stay one line)."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def _key(k: str) -> str:
+    """A key as it appears in a field path: bare if it is a plain name, else JSON-quoted."""
+    return k if k.isidentifier() else json.dumps(k)
+
+
+# Constructors normalise numbers to float and sequences to tuples (numpy scalars and arrays
+# included), so a Scene built in code compares, hashes and round-trips through JSON exactly
+# like one loaded from a file. Anything else is left as it is for validate_scene to report.
+
+
+def _num(x: Any) -> Any:
+    if isinstance(x, numbers.Real) and not isinstance(x, bool):
+        return float(x)
+    return x
+
+
+def _is_seq(v: Any) -> bool:
+    return (
+        hasattr(v, "__iter__") and hasattr(v, "__len__") and not isinstance(v, str | bytes | dict)
+    )
+
+
+def _vec(v: Any) -> Any:
+    return tuple(_num(x) for x in v) if _is_seq(v) else v
+
+
+def _pts(v: Any) -> Any:
+    return tuple(_vec(p) for p in v) if _is_seq(v) else v
+
+
+def _normalise(obj: Any, **kinds: Any) -> None:
+    for name, fn in kinds.items():
+        object.__setattr__(obj, name, fn(getattr(obj, name)))
 
 
 # --------------------------------------------------------------------------- obstacles
@@ -44,6 +94,9 @@ class Circle:
     height: float = 1.0
     type: str = field(default="circle", init=False)
 
+    def __post_init__(self) -> None:
+        _normalise(self, center=_vec, radius=_num, height=_num)
+
 
 @dataclass(frozen=True)
 class Box:
@@ -55,6 +108,9 @@ class Box:
     height: float = 1.0
     type: str = field(default="box", init=False)
 
+    def __post_init__(self) -> None:
+        _normalise(self, center=_vec, size=_vec, yaw=_num, height=_num)
+
 
 @dataclass(frozen=True)
 class Polygon:
@@ -63,6 +119,9 @@ class Polygon:
     vertices: tuple[tuple[float, float], ...]
     height: float = 1.0
     type: str = field(default="polygon", init=False)
+
+    def __post_init__(self) -> None:
+        _normalise(self, vertices=_pts, height=_num)
 
 
 @dataclass(frozen=True)
@@ -74,6 +133,9 @@ class Wall:
     thickness: float = 0.1
     height: float = 1.0
     type: str = field(default="wall", init=False)
+
+    def __post_init__(self) -> None:
+        _normalise(self, start=_vec, end=_vec, thickness=_num, height=_num)
 
 
 Obstacle = Union[Circle, Box, Polygon, Wall]  # noqa: UP007 (runtime alias on 3.10)
@@ -89,6 +151,9 @@ class RobotSpec:
 
     start: tuple[float, float, float]
     goal: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        _normalise(self, start=_vec, goal=_vec)
 
 
 @dataclass(frozen=True)
@@ -111,6 +176,18 @@ class PedestrianSpec:
     loop: bool = False
     enter_time_s: float = 0.0
     pauses: tuple[tuple[float, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        _normalise(
+            self,
+            start=_vec,
+            waypoints=_pts,
+            radius=_num,
+            pref_speed=_num,
+            height=_num,
+            enter_time_s=_num,
+            pauses=_pts,
+        )
 
 
 # --------------------------------------------------------------------------- scene
@@ -137,6 +214,17 @@ class Scene:
     name: str = ""
     version: int = SCENE_VERSION
 
+    def __post_init__(self) -> None:
+        _normalise(
+            self,
+            obstacles=lambda v: tuple(v) if _is_seq(v) else v,
+            pedestrians=lambda v: tuple(v) if _is_seq(v) else v,
+            bounds=_vec,
+            dt=_num,
+            time_limit_s=_num,
+            goal_tolerance_m=_num,
+        )
+
     def replace(self, **changes: Any) -> Scene:
         return replace(self, **changes)
 
@@ -154,17 +242,20 @@ class Scene:
     @classmethod
     def from_dict(cls, data: Any, source: str = "<scene>") -> Scene:
         scene = _parse_scene(data, source)
-        validate_scene(scene, source)
+        _check_semantics(scene, source)
         return scene
 
     @classmethod
     def from_json(cls, text: str, source: str = "<scene>") -> Scene:
+        # NaN / Infinity literals parse to floats so that the field check names the field.
         try:
-            data = json.loads(text, parse_constant=_reject_constant)
+            data = json.loads(text)
         except json.JSONDecodeError as e:
             raise SceneError(f"{source}: not valid JSON: {e.msg} (line {e.lineno})") from None
-        except ValueError as e:
-            raise SceneError(f"{source}: {e}") from None
+        except ValueError as e:  # e.g. an integer literal beyond Python's digit limit
+            raise SceneError(f"{source}: not valid JSON: {str(e).splitlines()[0]}") from None
+        except RecursionError:
+            raise SceneError(f"{source}: not valid JSON: nested too deeply") from None
         return cls.from_dict(data, source)
 
     @classmethod
@@ -211,10 +302,6 @@ def _to_jsonable(obj: Any) -> Any:
     return obj
 
 
-def _reject_constant(name: str) -> None:
-    raise ValueError(f"non-finite number {name} is not allowed")
-
-
 class _P:
     """Field parser: checks keys and types and names the path in every error."""
 
@@ -230,8 +317,8 @@ class _P:
         keys = set(data)
         unknown = sorted(keys - required - optional)
         if unknown:
-            where = f"{path}.{unknown[0]}" if path else unknown[0]
-            raise self.fail(where, "unknown key")
+            key = _key(unknown[0])
+            raise self.fail(f"{path}.{key}" if path else key, "unknown key")
         missing = sorted(required - keys)
         if missing:
             where = f"{path}.{missing[0]}" if path else missing[0]
@@ -241,7 +328,10 @@ class _P:
     def num(self, v: Any, path: str, *, gt: float | None = None, ge: float | None = None) -> float:
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise self.fail(path, f"must be a number, got {type(v).__name__}")
-        v = float(v)
+        try:
+            v = float(v)
+        except OverflowError:
+            raise self.fail(path, "must be finite, got an integer too large for a float") from None
         if not math.isfinite(v):
             raise self.fail(path, f"must be finite, got {v}")
         if gt is not None and not v > gt:
@@ -407,18 +497,40 @@ def _parse_scene(data: Any, source: str) -> Scene:
 
 
 def validate_scene(scene: Scene, source: str = "<scene>") -> None:
-    """Semantic checks beyond types: convexity, positive sizes, free start and goal.
+    """Check a Scene built in code as strictly as a loaded file; raises SceneError.
 
-    Raises SceneError. Scenes built in code (the generators) go through this too.
+    Types, finiteness and sizes go through the same field parser as ``Scene.load`` (so the
+    messages are the same), then the semantic checks: convex counter-clockwise polygons,
+    non-degenerate walls, robot start and goal inside the bounds and outside every obstacle.
+    The generators run every scene through this.
     """
+    if not isinstance(scene, Scene):
+        raise SceneError(f"{source}: <root>: must be a Scene, got {type(scene).__name__}")
+    try:
+        data = scene.to_dict()
+    except (TypeError, ValueError) as e:  # pragma: no cover - to_dict only walks dataclasses
+        raise SceneError(f"{source}: <root>: cannot serialise: {e}") from None
+    for i, ob in enumerate(scene.obstacles):
+        if type(ob) not in OBSTACLE_TYPES.values():
+            raise SceneError(
+                f"{source}: obstacles[{i}]: must be a Circle, Box, Polygon or Wall, "
+                f"got {type(ob).__name__}"
+            )
+    for i, ped in enumerate(scene.pedestrians):
+        if not isinstance(ped, PedestrianSpec):
+            raise SceneError(
+                f"{source}: pedestrians[{i}]: must be a PedestrianSpec, got {type(ped).__name__}"
+            )
+    _check_semantics(_parse_scene(data, source), source)
+
+
+def _check_semantics(scene: Scene, source: str) -> None:
     from ssw.geometry.shapes import is_convex_ccw, point_obstacle_distance
 
     def fail(path: str, msg: str) -> SceneError:
         return SceneError(f"{source}: {path}: {msg}")
 
     for i, ob in enumerate(scene.obstacles):
-        if isinstance(ob, Circle) and not ob.radius > 0:
-            raise fail(f"obstacles[{i}].radius", f"must be > 0, got {ob.radius:g}")
         if isinstance(ob, Polygon) and not is_convex_ccw(ob.vertices):
             raise fail(
                 f"obstacles[{i}].vertices",
@@ -426,12 +538,10 @@ def validate_scene(scene: Scene, source: str = "<scene>") -> None:
             )
         if isinstance(ob, Wall) and math.dist(ob.start, ob.end) <= 0:
             raise fail(f"obstacles[{i}]", "wall start and end must differ")
-    for i, ped in enumerate(scene.pedestrians):
-        if not ped.radius > 0:
-            raise fail(f"pedestrians[{i}].radius", f"must be > 0, got {ped.radius:g}")
-        if ped.shape not in PED_SHAPES:
-            raise fail(f"pedestrians[{i}].shape", f"must be one of {', '.join(PED_SHAPES)}")
+    xmin, ymin, xmax, ymax = scene.bounds
     for name, pt in (("robot.start", scene.robot.start[:2]), ("robot.goal", scene.robot.goal)):
+        if not (xmin <= pt[0] <= xmax and ymin <= pt[1] <= ymax):
+            raise fail(name, f"({pt[0]:g}, {pt[1]:g}) lies outside the bounds {list(scene.bounds)}")
         for i, ob in enumerate(scene.obstacles):
             if point_obstacle_distance(pt, ob) <= 0.0:
                 raise fail(name, f"lies inside obstacles[{i}] ({ob.type})")
