@@ -16,13 +16,24 @@ import typing
 from pathlib import Path
 from typing import Any, TypeVar
 
-import tomllib
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10 (requires-python >= 3.10)
+    tomllib = None  # type: ignore[assignment]
 
 T = TypeVar("T")
 
 
 class ConfigError(ValueError):
-    """A malformed config; one-line message ``<source>: <key>: <problem>``."""
+    """A malformed config; one-line message ``<source>: <key>: <problem>``.
+
+    Control characters from the input (e.g. a newline in an unknown key) are escaped.
+    """
+
+    def __init__(self, message: str) -> None:
+        if not message.isprintable():
+            message = "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
+        super().__init__(message)
 
 
 def _check(tp: Any, v: Any, key: str, source: str) -> Any:
@@ -42,6 +53,8 @@ def _check(tp: Any, v: Any, key: str, source: str) -> Any:
                 return _check(a, v, key, source)
             except ConfigError as e:
                 errs.append(str(e))
+        if len(errs) == 1:  # Optional[X]: X's own message is the clearer one
+            raise ConfigError(errs[0])
         raise fail(f"wrong type {type(v).__name__}")
     if origin is typing.Literal:
         if v not in args:
@@ -61,7 +74,8 @@ def _check(tp: Any, v: Any, key: str, source: str) -> Any:
                 _check(a, x, f"{key}[{i}]", source)
                 for i, (a, x) in enumerate(zip(args, v, strict=True))
             )
-        return type(v)(v) if origin is list else tuple(v)
+        items = [_check(args[0], x, f"{key}[{i}]", source) if args else x for i, x in enumerate(v)]
+        return items if origin is list else tuple(items)
     if origin is dict:
         if not isinstance(v, dict):
             raise fail(f"must be a table, got {type(v).__name__}")
@@ -77,9 +91,13 @@ def _check(tp: Any, v: Any, key: str, source: str) -> Any:
     if tp is float:
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise fail(f"must be a number, got {type(v).__name__}")
-        if not math.isfinite(v):
-            raise fail(f"must be finite, got {v}")
-        return float(v)
+        try:
+            f = float(v)
+        except OverflowError:
+            raise fail("must be finite, got an integer too large for a float") from None
+        if not math.isfinite(f):
+            raise fail(f"must be finite, got {f}")
+        return f
     if tp is str:
         if not isinstance(v, str):
             raise fail(f"must be a string, got {type(v).__name__}")
@@ -116,13 +134,20 @@ def load_config(cls: type[T], path: str | os.PathLike[str]) -> T:
         raw = p.read_bytes()
     except FileNotFoundError:
         raise ConfigError(f"{source}: no such file") from None
+    except OSError as e:
+        raise ConfigError(f"{source}: cannot read: {e.strerror or e}") from None
     try:
         if p.suffix == ".toml":
+            if tomllib is None:  # pragma: no cover
+                raise ConfigError(f"{source}: reading TOML needs Python >= 3.11; use JSON")
             data = tomllib.loads(raw.decode("utf-8"))
         else:
             data = json.loads(raw.decode("utf-8"))
-    except (ValueError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{source}: cannot parse: {e}") from None
+    except ConfigError:
+        raise
+    except (ValueError, UnicodeDecodeError, RecursionError) as e:
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise ConfigError(f"{source}: cannot parse: {msg}") from None
     return config_from_dict(cls, data, source)
 
 

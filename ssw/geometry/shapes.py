@@ -9,6 +9,7 @@ the ORCA obstacle lines share:
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -96,12 +97,56 @@ def polygon_signed_distance(points: np.ndarray, verts: np.ndarray) -> np.ndarray
     return np.where(inside, -d, d)
 
 
+def _outline_list(ob: Obstacle) -> list[tuple[float, float]]:
+    """``obstacle_outline`` in plain Python (the single-point path below avoids numpy)."""
+    if isinstance(ob, Box):
+        hx, hy = 0.5 * ob.size[0], 0.5 * ob.size[1]
+        c, s = math.cos(ob.yaw), math.sin(ob.yaw)
+        cx, cy = ob.center
+        return [
+            (cx + lx * c - ly * s, cy + lx * s + ly * c)
+            for lx, ly in ((hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy))
+        ]
+    if isinstance(ob, Polygon):
+        return [(float(x), float(y)) for x, y in ob.vertices]
+    if isinstance(ob, Wall):
+        (ax, ay), (bx, by) = ob.start, ob.end
+        if ob.thickness <= 0:
+            return [(ax, ay), (bx, by)]
+        dx, dy = bx - ax, by - ay
+        k = 0.5 * ob.thickness / math.hypot(dx, dy)
+        nx, ny = -dy * k, dx * k
+        return [(ax - nx, ay - ny), (bx - nx, by - ny), (bx + nx, by + ny), (ax + nx, ay + ny)]
+    raise TypeError(f"unknown obstacle {type(ob).__name__}")
+
+
+def _point_polygon_distance(px: float, py: float, verts: list[tuple[float, float]]) -> float:
+    """Scalar twin of ``polygon_signed_distance`` for one point (same inside rule)."""
+    n = len(verts)
+    edges = (
+        [(verts[0], verts[1])] if n == 2 else list(zip(verts, verts[1:] + verts[:1], strict=True))
+    )
+    best = math.inf
+    inside = n > 2
+    for (ax, ay), (bx, by) in edges:
+        ex, ey = bx - ax, by - ay
+        rx, ry = px - ax, py - ay
+        if ex * ry - ey * rx < 0.0:
+            inside = False
+        t = min(1.0, max(0.0, (rx * ex + ry * ey) / max(ex * ex + ey * ey, 1e-300)))
+        best = min(best, math.hypot(rx - t * ex, ry - t * ey))
+    return -best if inside else best
+
+
 def point_obstacle_distance(point: Sequence[float], ob: Obstacle) -> float:
     """Signed distance [m] from a point to an obstacle's boundary (negative inside)."""
-    p = np.asarray(point, dtype=float)[None]
+    px, py = float(point[0]), float(point[1])
     if isinstance(ob, Circle):
-        return float(np.hypot(*(p[0] - np.asarray(ob.center))) - ob.radius)
-    return float(polygon_signed_distance(p, obstacle_outline(ob))[0])
+        return math.hypot(px - ob.center[0], py - ob.center[1]) - ob.radius
+    return _point_polygon_distance(px, py, _outline_list(ob))
+
+
+_CHUNK = 1024  # points per vectorised signed-distance batch
 
 
 @dataclass(frozen=True)
@@ -144,6 +189,13 @@ class StaticMap:
         +inf where there are no obstacles.
         """
         points = np.atleast_2d(np.asarray(points, dtype=float))
+        if len(points) > _CHUNK:  # bounded temporaries: (chunk, edges) arrays stay in cache
+            return np.concatenate(
+                [
+                    self.signed_distance(points[i : i + _CHUNK])
+                    for i in range(0, len(points), _CHUNK)
+                ]
+            )
         best = np.full(len(points), np.inf)
         if len(self.circles):
             dc = (
@@ -154,6 +206,68 @@ class StaticMap:
                 - self.circles[None, :, 2]
             )
             best = np.minimum(best, dc.min(axis=1))
-        for v in self.polygons:
-            best = np.minimum(best, polygon_signed_distance(points, v))
-        return best
+        if not self.polygons:
+            return best
+        groups = self._edge_groups
+        if groups is None:  # hand-built map whose edges are not grouped by polygon
+            for v in self.polygons:
+                best = np.minimum(best, polygon_signed_distance(points, v))
+            return best
+        # All edges at once: distance to each polygon = min over its edges; inside = left of
+        # all its edges (as in polygon_signed_distance); 2-vertex polygons are never inside.
+        starts, solid = groups
+        a, b = self.segments[:, :2], self.segments[:, 2:]
+        d = np.minimum.reduceat(_segment_distance(points, a, b), starts, axis=1)
+        e = b - a
+        cross = e[None, :, 0] * (points[:, None, 1] - a[None, :, 1]) - e[None, :, 1] * (
+            points[:, None, 0] - a[None, :, 0]
+        )
+        inside = (np.minimum.reduceat(cross, starts, axis=1) >= 0.0) & solid[None, :]
+        return np.minimum(best, np.where(inside, -d, d).min(axis=1))
+
+    def segment_distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Distance [m] from segments a-b ((L, 2) each) to the nearest obstacle -> (L,).
+
+        0 where a segment touches, crosses or lies inside an obstacle; +inf without obstacles.
+        Exact (segment-segment and segment-disc distances), no sampling.
+        """
+        a = np.atleast_2d(np.asarray(a, dtype=float))
+        b = np.atleast_2d(np.asarray(b, dtype=float))
+        best = np.full(len(a), np.inf)
+        if len(self.circles):
+            c = self.circles
+            d = _segment_distance(c[:, :2], a, b) - c[:, 2:3]  # (M, L)
+            best = np.minimum(best, d.min(axis=0))
+        if len(self.segments):
+            p, q = self.segments[:, :2], self.segments[:, 2:]
+            d = np.minimum(
+                np.minimum(_segment_distance(a, p, q), _segment_distance(b, p, q)),
+                np.minimum(_segment_distance(p, a, b), _segment_distance(q, a, b)).T,
+            )  # (L, K): endpoint distances
+            e, f = b - a, q - p
+
+            def cross(u, v):
+                return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+            o1 = cross(e[:, None], p[None] - a[:, None])
+            o2 = cross(e[:, None], q[None] - a[:, None])
+            o3 = cross(f[None], a[:, None] - p[None])
+            o4 = cross(f[None], b[:, None] - p[None])
+            crossing = (o1 * o2 < 0) & (o3 * o4 < 0)
+            d = np.where(crossing, 0.0, d).min(axis=1)
+            # a segment wholly inside a polygon crosses no edge: its endpoints tell
+            inside = self.signed_distance(a) < 0
+            best = np.minimum(best, np.where(inside, 0.0, d))
+        return np.maximum(best, 0.0)
+
+    @functools.cached_property
+    def _edge_groups(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(first edge index of each polygon, polygon has >= 3 vertices), or None if the edges
+        in ``segments`` are not contiguous per polygon in order."""
+        owner = np.asarray(self.seg_poly)
+        n = len(self.polygons)
+        counts = np.array([1 if len(v) == 2 else len(v) for v in self.polygons])
+        if len(owner) != counts.sum() or not np.array_equal(owner, np.repeat(np.arange(n), counts)):
+            return None
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+        return starts, counts > 1
