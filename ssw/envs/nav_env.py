@@ -11,11 +11,16 @@ scene seed from the ``split``'s range (ssw.seeding) with it and generates that s
 ``options`` gives ``{"scene": Scene}`` (replayed as is) or ``{"scene_seed": int}``. The backend's
 randomness (laser noise) comes from a child of ``np_random``'s SeedSequence (one per reset), so
 one seed gives one identical episode.
+
+Perturbations (``perturb=``, ``set_perturb``; ``ssw.envs.perturb``): sensor noise, latency,
+odometry drift, actuation noise and delay, robot radius, fixed or drawn per episode. When
+active, ``world`` is a ``PerturbedBackend`` around the backend: the observation is built from
+its perturbed frames and odometry, while rewards and outcomes use the true ``WorldState``. The
+zero (default) perturbation leaves the env exactly as without it.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 import logging
 import math
@@ -26,7 +31,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ssw import scenarios
-from ssw.config import config_from_dict
+from ssw.envs.perturb import PerturbConfig, PerturbedBackend, as_perturb_config
 from ssw.robot import RobotModel, jackal
 from ssw.scene import Scene
 from ssw.seeding import SPLIT_OFFSETS, SPLIT_SIZE, spawn, split_seed
@@ -98,6 +103,8 @@ class NavEnv(gym.Env):
         n_frames: frames in the motion history (40 = 1 s at 40 Hz).
         world_kwargs: extra keyword arguments for the backend's World.
         render_size: (width, height) of rendered frames [px].
+        perturb: perturbations / domain randomisation (``ssw.envs.perturb``): a
+            PerturbConfig, a preset name or "key=value,..." text, a dict, or None (none).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
@@ -119,6 +126,7 @@ class NavEnv(gym.Env):
         n_frames: int = N_FRAMES,
         world_kwargs: dict[str, Any] | None = None,
         render_size: tuple[int, int] = (480, 480),
+        perturb: PerturbConfig | str | dict | None = None,
     ) -> None:
         if generator not in scenarios.names():
             raise ValueError(
@@ -155,6 +163,9 @@ class NavEnv(gym.Env):
         self.reward_cfg = reward_cfg if reward_cfg is not None else RewardConfig()
         self.render_size = (int(render_size[0]), int(render_size[1]))
         self.world = make_world(backend, self.robot, laser, orca, world_kwargs)
+        self.perturb = PerturbConfig()
+        self._pending_perturb: PerturbConfig | None = None
+        self._apply_perturb(as_perturb_config(perturb))
 
         self._history = MotionHistory(n_frames, n_beams, laser.fov_rad, laser.range_max)
         self.observation_space = observation_space(
@@ -174,6 +185,8 @@ class NavEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         super().reset(seed=seed)
+        if self._pending_perturb is not None:
+            self._apply_perturb(self._pending_perturb)
         # Both draws happen on every reset, so reset(seed=s, options={"scene": S}) with S the
         # scene that seed s draws replays the episode of reset(seed=s) exactly (same noise).
         index = int(self.np_random.integers(SPLIT_SIZE))
@@ -260,6 +273,10 @@ class NavEnv(gym.Env):
         self.world.close()
         super().close()
 
+    def set_perturb(self, perturb: PerturbConfig | str | dict | None) -> None:
+        """Perturbations (``ssw.envs.perturb``) for the episodes from the next ``reset`` on."""
+        self._pending_perturb = as_perturb_config(perturb)
+
     # ------------------------------------------------------------------ internals
     def _pick_scene(self, options: dict[str, Any], index: int) -> Scene:
         unknown = sorted(set(options) - set(RESET_OPTIONS))
@@ -283,21 +300,22 @@ class NavEnv(gym.Env):
             return scenarios.generate(self.generator, int(seed), self.generator_cfg)
         return scenarios.generate(self.generator, split_seed(self.split, index), self.generator_cfg)
 
+    def _apply_perturb(self, cfg: PerturbConfig) -> None:
+        base = self.world.unwrap() if isinstance(self.world, PerturbedBackend) else self.world
+        self.world = PerturbedBackend(base, cfg, self.laser) if cfg.active else base
+        self.perturb = cfg
+        self._pending_perturb = None
+
     def _observation(self) -> dict[str, np.ndarray]:
         st = self.state
-        goal = goal_feature(st.pose, st.velocity, self._goal, self.robot.max_v, self.robot.max_w)
+        if isinstance(self.world, PerturbedBackend):  # the robot knows only its odometry
+            pose, vel = self.world.odometry()
+        else:
+            pose, vel = st.pose, st.velocity
+        goal = goal_feature(pose, vel, self._goal, self.robot.max_v, self.robot.max_w)
         return {"scan": self._history.feature(), "goal": goal}
 
 
 def _resolve_generator_cfg(generator: str, cfg: Any) -> Any:
     """The generator's config dataclass from a dataclass, a dict of its fields or None."""
-    if cfg is None or dataclasses.is_dataclass(cfg):
-        if cfg is not None and not isinstance(cfg, scenarios.config_class(generator)):
-            raise ValueError(
-                f"generator_cfg for {generator!r} must be "
-                f"{scenarios.config_class(generator).__name__}, got {type(cfg).__name__}"
-            )
-        return cfg
-    if isinstance(cfg, dict):
-        return config_from_dict(scenarios.config_class(generator), cfg, source="generator_cfg")
-    raise ValueError(f"generator_cfg must be a dataclass, a dict or None, got {type(cfg).__name__}")
+    return scenarios.resolve_config(generator, cfg, source="generator_cfg")
