@@ -1,0 +1,90 @@
+"""Settings of the PyBullet world (physics rate, friction, drive, meshes, fault thresholds)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ssw.bullet.errors import BulletWorldError
+from ssw.bullet.pedestrians import BODY_MODES
+
+
+@dataclass(frozen=True)
+class BulletConfig:
+    """How ``ssw.bullet.World`` simulates; the defaults are the validated setting."""
+
+    physics_hz: float = 240.0
+    """Physics rate [Hz], at least 240; each laser frame (scene.dt / 2) is split into
+    ceil(physics_hz * frame time) substeps."""
+    solver_iterations: int = 10
+    """Constraint solver iterations per substep."""
+    wheel_friction: float = 0.5
+    """Wheel lateral friction coefficient (jackal_description's mu)."""
+    floor_friction: float = 1.0
+    """Floor friction coefficient; PyBullet multiplies the two, so wheel-floor mu = 0.5."""
+    wheel_torque_nm: float = 20.0
+    """Torque limit of each velocity-controlled wheel motor [N m]; above what friction
+    transmits (0.5 * 18.8 kg * 9.81 / 4 * 0.098 m = 2.3 N m), so the tyres slip first."""
+    feedback_time_s: float = 0.25
+    """Twist feedback of the drive (ssw.bullet.drive): the integrated along-track and heading
+    errors are corrected at 1 / this rate [s]; 0 is the open-loop skid-steer drive."""
+    feedback_max_error_m: float = 0.1
+    """Clamp of the integrated along-track error [m] (a blocked robot does not wind up)."""
+    feedback_max_error_rad: float = 0.1
+    """Clamp of the integrated heading error [rad]."""
+    products_of_inertia: bool = False
+    """Give PyBullet the base's products of inertia. They tilt its principal axes 6.8 deg about
+    y (ixz = 0.0164 kg m^2); PyBullet's base frame is the principal one, so its bounding box of
+    the chassis then reaches into the laser plane and every beam pays a narrow-phase test
+    against the robot (+0.04-0.09 ms per scan). Off: the moments about base_link's axes are
+    kept, the products (<= 5 % of them) dropped - no measurable effect on a flat floor."""
+    ray_threads: int = 1
+    """Threads of each rayTestBatch (1: single core)."""
+    mesh_tol_m: float = 5e-4
+    """Largest radial error of the polygons that stand for discs and ellipses [m]."""
+    pedestrian_body: str = "shape"
+    """'shape': each pedestrian's cross-section is its Scene shape (as the 2D laser sees it);
+    'capsule': every pedestrian is a capsule of its bounding radius."""
+    contact_tol_m: float = 1e-3
+    """A contact point counts as a collision when its distance is below this [m]
+    (PyBullet also reports points a little apart)."""
+    fault_tilt_rad: float = math.pi / 4
+    """The robot has flipped when base_link's z axis leans more than this [rad]."""
+    fault_lift_m: float = 0.10
+    """The robot has left the floor when base_link is this far above (or below) its resting
+    height [m]."""
+
+    def __post_init__(self) -> None:
+        def bad(name: str, msg: str) -> BulletWorldError:
+            return BulletWorldError(f"BulletConfig.{name}: {msg}, got {getattr(self, name)!r}")
+
+        for name in (
+            "physics_hz",
+            "wheel_friction",
+            "floor_friction",
+            "wheel_torque_nm",
+            "mesh_tol_m",
+            "fault_tilt_rad",
+            "fault_lift_m",
+        ):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise bad(name, "must be a finite number")
+            if v <= 0:
+                raise bad(name, "must be > 0")
+        for name in ("feedback_time_s", "feedback_max_error_m", "feedback_max_error_rad"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not (v >= 0):
+                raise bad(name, "must be a number >= 0")
+        if self.physics_hz < 240.0:
+            raise bad("physics_hz", "must be >= 240")
+        for name in ("solver_iterations", "ray_threads"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise bad(name, "must be an integer >= 1")
+        if not isinstance(self.products_of_inertia, bool):
+            raise bad("products_of_inertia", "must be true or false")
+        if self.pedestrian_body not in BODY_MODES:
+            raise bad("pedestrian_body", f"must be one of {', '.join(BODY_MODES)}")
+        if not 0.0 <= self.contact_tol_m < 0.05:
+            raise bad("contact_tol_m", "must be in [0, 0.05)")
