@@ -1,7 +1,11 @@
-"""Robustness sweep: the paper's crowd suite under laser noise, localisation error and delay.
+"""Robustness sweep: the paper's crowd suite under every perturbation preset, side by side.
 
-One run directory per perturbation under eval/reports/robustness/; extra arguments go to
-``ssw eval`` (e.g. ``--methods social,dwa --episodes 5``).
+Every preset of ``ssw.envs.perturb.PERTURBATIONS`` (laser noise, bias and dropout, scan latency,
+odometry drift, actuation noise and delay, a larger robot, their combination "real" and the
+training randomisation "train_dr"; "none" first) and a crowd 1.5x faster, on the same scenes,
+into one run directory, eval/reports/robustness/: its report.md has the robustness section
+(success, ego and social score per method and perturbation). Extra arguments go to ``ssw eval``
+(e.g. ``--methods social,dwa --episodes 5``).
 
     python eval/robustness.py
 """
@@ -12,18 +16,9 @@ import sys
 
 from ssw.cli import main
 
-PERTURBATIONS = (
-    "scan_noise=0.05",
-    "scan_noise=0.2",
-    "scan_dropout=0.1",
-    "goal_noise=0.2",
-    "cmd_delay=2",
-    "ped_speed=1.5",
-)
+#: Conditions beyond the presets (ssw.eval.conditions).
+EXTRA = "ped_speed=1.5"
 
 if __name__ == "__main__":
-    for p in PERTURBATIONS:
-        out = f"eval/reports/robustness/{p.replace('=', '-')}"
-        rc = main(["eval", "--suite", "crowd", "--perturb", p, "--out", out, *sys.argv[1:]])
-        if rc:
-            sys.exit(rc)
+    args = ["eval", "--suite", "crowd", "--perturb-sweep", "--perturb", EXTRA]
+    sys.exit(main([*args, "--out", "eval/reports/robustness", *sys.argv[1:]]))

@@ -3,6 +3,11 @@
 With no arguments it runs the shipped ego and social policies and the greedy, DWA and CADRL
 baselines on the paper-sized suites (mapless, crowd, combined) in the 2D simulator, with one
 worker per CPU core, and writes ``runs/eval-<date>-<time>/report.md``.
+
+Robustness: ``--perturb odom_drift`` runs everything under one perturbation
+(``ssw.envs.perturb`` presets or ``key=value`` settings, plus ``ped_speed=FACTOR``);
+``--perturb 'none;odom_drift;real'`` (or ``--perturb`` repeated) runs every episode under each
+and reports them side by side; ``--perturb-sweep`` does that for every preset.
 """
 
 from __future__ import annotations
@@ -11,6 +16,7 @@ import argparse
 import os
 import shlex
 
+from ssw.envs.perturb import PERTURBATIONS
 from ssw.eval.suites import DEFAULT_METHODS, DEFAULT_SUITES, SUITES, parse_list
 
 
@@ -66,10 +72,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--perturb",
-        default=None,
-        metavar="K=V[,K=V]",
-        help="robustness perturbations: scan_noise=M, scan_dropout=P, goal_noise=M, "
-        "cmd_delay=STEPS, ped_speed=FACTOR",
+        action="append",
+        metavar="SPEC[;SPEC]",
+        help="run under perturbations (ssw.envs.perturb): each SPEC is a preset "
+        f"({', '.join(PERTURBATIONS)}) or key=value[,key=lo:hi] items (presets and keys "
+        "combine left to right; ped_speed=FACTOR scales the pedestrians' speeds); several "
+        "SPECs (';' or repeated --perturb) are evaluated side by side; --list shows the presets",
+    )
+    p.add_argument(
+        "--perturb-sweep",
+        action="store_true",
+        help="evaluate under every perturbation preset ('none' first), then any --perturb SPECs",
     )
     p.add_argument(
         "--trajectories",
@@ -93,11 +106,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--list", action="store_true", help="list the suites and methods, then exit")
+    p.add_argument(
+        "--list",
+        action="store_true",
+        help="list the suites, methods and perturbation presets, then exit",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    from ssw.eval.perturb import parse_perturbation
+    from ssw.eval.conditions import parse_conditions
     from ssw.eval.pipeline import EvalConfig, check_method_name, evaluate
     from ssw.eval.suites import get_suite
 
@@ -121,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
         episodes=args.episodes,
         workers=workers,
         ray=args.ray,
-        perturb=parse_perturbation(args.perturb),
+        perturbations=parse_conditions(args.perturb, sweep=args.perturb_sweep),
         trajectories=args.trajectories,
         videos=args.videos,
         video_format=args.video_format,
@@ -155,6 +172,9 @@ def _print_lists() -> None:
             note = f"  (checkpoint {'present' if ck.exists() else 'missing'}: {ck})"
         print(f" {mark} {name}{note}")
     print("* = run by default")
+    print("perturbation presets (--perturb NAME; --perturb-sweep runs them all):")
+    for name, cfg in PERTURBATIONS.items():
+        print(f"   {name:<15} {cfg.label()}")
 
 
 def _canonical_command(cfg, args: argparse.Namespace) -> str:
@@ -165,23 +185,30 @@ def _canonical_command(cfg, args: argparse.Namespace) -> str:
         parts += ["--episodes", str(cfg.episodes)]
     if cfg.ray:
         parts += ["--ray", cfg.ray]
-    if cfg.perturb.active:
-        parts += ["--perturb", cfg.perturb.label()]
+    conds = list(cfg.perturbations)
+    if args.perturb_sweep:
+        parts.append("--perturb-sweep")
+        conds = conds[len(PERTURBATIONS) :]
+    if conds and [c.name for c in conds] != ["none"]:
+        parts += ["--perturb", ";".join(c.name for c in conds)]
     if cfg.videos:
         parts += ["--videos", str(cfg.videos), "--video-format", cfg.video_format]
     return " ".join(shlex.quote(p) for p in parts)
 
 
 def _print_overview(rows) -> None:
-    from ssw.eval.report import ALL, format_cell
+    from ssw.eval.report import ALL, format_cell, perturbations_of
 
     multi = {r.suite for r in rows if r.group == ALL}
+    perts = perturbations_of(rows)
+    width = max(len(p) for p in perts) if len(perts) > 1 else -1
     for r in rows:
         if r.suite in multi and r.group != ALL:
             continue
         e = r.estimates
+        pert = f"{r.perturbation:<{width}} " if width > 0 else ""
         print(
-            f"  {r.suite:<14} {r.method:<10} {r.backend:<6} n={r.n_episodes:<4} "
+            f"  {r.suite:<14} {r.method:<10} {r.backend:<6} {pert}n={r.n_episodes:<4} "
             f"success {format_cell('success_rate', e['success_rate']):<16} "
             f"time {format_cell('arriving_time_s', e['arriving_time_s']):<24} "
             f"ego {e['ego_score'].value:5.1f}  social {e['social_score'].value:5.1f}"

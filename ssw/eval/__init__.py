@@ -1,6 +1,8 @@
 """The evaluation harness (``ssw eval``): suites, episode runner, parallel engines, report.
 
 - ``ssw.eval.suites``: the paper's suites (mapless, crowd, combined and their -large variants);
+- ``ssw.eval.conditions``: perturbations an evaluation runs under (``ssw.envs.perturb`` presets,
+  key=value settings, faster or slower crowds);
 - ``ssw.eval.runner``: one episode -> ``EpisodeRecord`` -> ``EpisodeResult``;
 - ``ssw.eval.parallel``: serial, local worker processes, or Ray; identical results;
 - ``ssw.eval.records``: the JSON-lines records of a run;
@@ -28,8 +30,9 @@ _EXPORTS = {
     "run_tasks": "ssw.eval.parallel",
     "EpisodeResult": "ssw.eval.records",
     "read_results": "ssw.eval.records",
-    "Perturbation": "ssw.eval.perturb",
-    "parse_perturbation": "ssw.eval.perturb",
+    "Condition": "ssw.eval.conditions",
+    "parse_condition": "ssw.eval.conditions",
+    "parse_conditions": "ssw.eval.conditions",
 }
 
 __all__ = sorted(_EXPORTS)

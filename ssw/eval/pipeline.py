@@ -1,4 +1,5 @@
-"""``evaluate``: suites x methods x backends -> a run directory with records, summary, report.
+"""``evaluate``: suites x methods x backends x perturbations -> a run directory with records,
+summary, report.
 
 Run directory::
 
@@ -11,6 +12,11 @@ Run directory::
 
 Every file is written atomically. A method whose shipped checkpoint is missing (or whose
 module is not in this checkout) is skipped with a warning, which the report repeats.
+
+Perturbations (``EvalConfig.perturbations``, ``ssw.eval.conditions``): every episode runs once
+under each condition, on the same scenes; the report puts them side by side (robustness
+section and figure). Trajectories and videos are kept for the first condition only (the
+reference), so the records of a sweep stay small.
 """
 
 from __future__ import annotations
@@ -23,13 +29,14 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ssw.eval.perturb import Perturbation
+from ssw.eval.conditions import NONE, Condition, check_unique
 from ssw.eval.records import EpisodeResult, write_results
 from ssw.eval.report import (
     ALL,
     ReportInfo,
     SummaryRow,
     estimates_by,
+    perturbations_of,
     relpath,
     summary_rows,
     write_report,
@@ -65,8 +72,8 @@ class EvalConfig:
     """Local worker processes (1: in this process); with ``ray``, the local cluster's CPUs."""
     ray: str | None = None
     """Ray address ("local" starts one; "auto", "ray://host:port" join one); None: no Ray."""
-    perturb: Perturbation = Perturbation()
-    """Robustness perturbations (ssw.eval.perturb)."""
+    perturbations: tuple[Condition, ...] = (NONE,)
+    """Conditions to run every episode under (ssw.eval.conditions; the first is the reference)."""
     trajectories: int | None = None
     """Episodes per group whose trajectory is kept for figures (None: 4 / number of groups, >= 1)."""
     videos: int = 0
@@ -173,8 +180,8 @@ def _keep_count(suite: Suite, cfg: EvalConfig) -> int:
 def build_tasks(
     suites: list[Suite], methods: list[str], cfg: EvalConfig
 ) -> tuple[list[EpisodeTask], list[str]]:
-    """Tasks in canonical order (suite, group, index, method, backend) and notes on methods
-    that do not apply to a suite (CADRL outside the crowd suites)."""
+    """Tasks in canonical order (suite, group, index, method, backend, perturbation) and notes
+    on methods that do not apply to a suite (CADRL outside the crowd suites)."""
     tasks: list[EpisodeTask] = []
     notes: list[str] = []
     for suite in suites:
@@ -190,13 +197,14 @@ def build_tasks(
             g = groups[spec.group]
             for m in ms:
                 for b in cfg.backends:
-                    keep = "path"
-                    if spec.index < keep_n:
-                        keep = "trajectory"
-                        rank = list(groups).index(g.name) * keep_n + spec.index
-                        if rank < cfg.videos:
-                            keep = "video"
-                    tasks.append(EpisodeTask(spec, m, b, cfg.perturb, keep, g.scenario, g.size))
+                    for k, cond in enumerate(cfg.perturbations):
+                        keep = "path"
+                        if spec.index < keep_n and k == 0:
+                            keep = "trajectory"
+                            rank = list(groups).index(g.name) * keep_n + spec.index
+                            if rank < cfg.videos:
+                                keep = "video"
+                        tasks.append(EpisodeTask(spec, m, b, cond, keep, g.scenario, g.size))
     return tasks, notes
 
 
@@ -210,7 +218,8 @@ def _display(method: str) -> str:
 def draw_figures(
     out_dir: Path, results: list[EpisodeResult], rows: list[SummaryRow], cfg: EvalConfig
 ) -> dict[str, list[tuple[str, str]]]:
-    """Bars per suite (and backend), trajectory panels per suite and method; optional videos.
+    """Bars per suite (and backend), trajectory panels per suite and method, for the reference
+    perturbation; optional videos.
 
     Returns {suite: [(caption, path relative to out_dir)]} for the report.
     """
@@ -218,6 +227,8 @@ def draw_figures(
 
     figs: dict[str, list[tuple[str, str]]] = {}
     fig_dir = out_dir / "figures"
+    ref = (perturbations_of(rows) or ["none"])[0]
+    rows = [r for r in rows if r.perturbation == ref]
     for suite in dict.fromkeys(r.suite for r in rows):
         for backend in dict.fromkeys(r.backend for r in rows if r.suite == suite):
             srows = [r for r in rows if r.suite == suite and r.backend == backend]
@@ -267,7 +278,7 @@ def draw_figures(
                     relpath(p, out_dir),
                 )
             )
-    kept = [r for r in results if r.trajectory is not None]
+    kept = [r for r in results if r.trajectory is not None and r.perturbation == ref]
     for key in dict.fromkeys((r.suite, r.method, r.backend) for r in kept):
         suite, method, backend = key
         rs = [r for r in kept if (r.suite, r.method, r.backend) == key]
@@ -298,6 +309,48 @@ def draw_figures(
     return figs
 
 
+def draw_robustness_figures(
+    out_dir: Path, rows: list[SummaryRow], cfg: EvalConfig
+) -> dict[str, list[tuple[str, str]]]:
+    """Per suite (and backend): grouped bars, one group per perturbation, one bar per method
+    (success rate, ego score, social score, collision rate), pooled over the suite's groups."""
+    from ssw.render import grouped_bar_figure, save_figure
+
+    figs: dict[str, list[tuple[str, str]]] = {}
+    perts = perturbations_of(rows)
+    for suite in dict.fromkeys(r.suite for r in rows):
+        srows = [r for r in rows if r.suite == suite]
+        pooled_group = ALL if any(r.group == ALL for r in srows) else srows[0].group
+        for backend in dict.fromkeys(r.backend for r in srows):
+            brows = [r for r in srows if r.backend == backend and r.group == pooled_group]
+            methods = list(dict.fromkeys(r.method for r in brows))
+
+            def vals(metric: str, brows: list[SummaryRow] = brows) -> dict:
+                return {(r.perturbation, _display(r.method)): r.estimates[metric] for r in brows}
+
+            fig = grouped_bar_figure(
+                perts,
+                [_display(m) for m in methods],
+                [
+                    ("success rate [%]", vals("success_rate"), 100.0, (0, 105)),
+                    ("ego score", vals("ego_score"), 1.0, (0, 105)),
+                    ("social score", vals("social_score"), 1.0, (0, 105)),
+                    ("collision rate [%]", vals("collision_rate"), 100.0, (0, 105)),
+                ],
+                title=f"{suite} ({backend}): robustness",
+            )
+            tag = suite if len(cfg.backends) == 1 else f"{suite}_{backend}"
+            p = save_figure(fig, out_dir / "figures" / f"{tag}_robustness.png")
+            figs.setdefault(suite, []).append(
+                (
+                    f"{suite} ({backend}): success rate, ego and social score, collisions per "
+                    "perturbation and method, 95 % intervals",
+                    relpath(p, out_dir),
+                )
+            )
+    return figs
+
+
 # --------------------------------------------------------------------------- main entry
 
 
@@ -322,6 +375,9 @@ def evaluate(
         suites = [resize(s, cfg.episodes) for s in suites]
     if not suites:
         raise ValueError("no suite to run")
+    if not cfg.perturbations:
+        raise ValueError("no perturbation condition to run (use (NONE,) for none)")
+    check_unique(cfg.perturbations)
     out = Path(out_dir) if out_dir is not None else default_out_dir()
     methods, skipped = load_methods(tuple(cfg.methods))
     warnings = [f"skipped method {m}: {why}" for m, why in skipped.items()]
@@ -353,13 +409,16 @@ def evaluate(
     rows = summary_rows(results, cfg.bootstrap_seed)
     write_summary_csv(out / "summary.csv", rows)
     figs = draw_figures(out, results, rows, cfg) if cfg.figures else {}
+    multi = len(cfg.perturbations) > 1
+    rob_figs = draw_robustness_figures(out, rows, cfg) if cfg.figures and multi else {}
     wall = time.perf_counter() - t0
     info = ReportInfo(
         command=command,
         lines=[
             f"backend(s): {', '.join(cfg.backends)}; episodes: {len(results)}; "
             f"methods: {', '.join(_display(m) for m in methods)}",
-            f"perturbation: {cfg.perturb.label()}",
+            ("perturbations: " if multi else "perturbation: ")
+            + "; ".join(c.describe() for c in cfg.perturbations),
             "scene seeds: test split (ssw.seeding.split_seed('test', i)); records: records.jsonl; "
             "summary: summary.csv",
             f"wall time: {wall:.0f} s with {cfg.workers} worker(s)"
@@ -368,6 +427,8 @@ def evaluate(
         warnings=warnings + notes,
         suite_descriptions={s.name: s.description for s in suites},
         figures=figs,
+        perturbations={c.name: c.describe() for c in cfg.perturbations},
+        robustness_figures=rob_figs,
     )
     write_report(out / "report.md", rows, info)
     return EvalRun(out, results, rows, methods, skipped, warnings + notes, wall)
@@ -379,7 +440,7 @@ def _write_config(
     import ssw
 
     d: dict[str, Any] = asdict(cfg)
-    d["perturb"] = cfg.perturb.to_dict()
+    d["perturbations"] = [c.to_dict() for c in cfg.perturbations]
     doc = {
         "config": d,
         "methods_run": methods,

@@ -116,13 +116,19 @@ class EpisodeResult:
     scene: dict[str, Any] | None = None  # Scene.to_dict() when the trajectory is kept
     extra: dict[str, Any] = field(default_factory=dict)
     cfg: dict[str, Any] = field(default_factory=dict)  # generator config overrides
-    perturb: dict[str, Any] | None = None  # Perturbation fields when one was applied
+    # ssw.eval.conditions.Condition.to_dict() of a perturbed episode; None: unperturbed
+    condition: dict[str, Any] | None = None
     wall_s: float = 0.0  # compute time [s]; not saved (the file stays identical run to run)
 
     @property
-    def key(self) -> tuple[str, str, int, str, str]:
+    def perturbation(self) -> str:
+        """The name of the condition the episode ran under ("none": unperturbed)."""
+        return str(self.condition["name"]) if self.condition else "none"
+
+    @property
+    def key(self) -> tuple[str, str, int, str, str, str]:
         """Canonical sort key: results are ordered by it, never by completion."""
-        return (self.suite, self.group, self.index, self.method, self.backend)
+        return (self.suite, self.group, self.index, self.method, self.backend, self.perturbation)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -132,7 +138,7 @@ class EpisodeResult:
             "seed": self.seed,
             "generator": self.generator,
             "cfg": self.cfg,
-            "perturb": self.perturb,
+            "condition": self.condition,
             "method": self.method,
             "backend": self.backend,
             "metrics": self.metrics.to_dict(),
@@ -144,6 +150,8 @@ class EpisodeResult:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> EpisodeResult:
+        if d.get("perturb") is not None:  # written by ssw.eval.perturb, since replaced
+            raise ValueError("perturbation in the old 'perturb' format; re-run the evaluation")
         return cls(
             suite=d["suite"],
             group=d["group"],
@@ -151,7 +159,7 @@ class EpisodeResult:
             seed=int(d["seed"]),
             generator=d["generator"],
             cfg=dict(d.get("cfg") or {}),
-            perturb=d.get("perturb"),
+            condition=d.get("condition"),
             method=d["method"],
             backend=d["backend"],
             metrics=EpisodeMetrics.from_dict(d["metrics"]),

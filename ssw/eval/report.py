@@ -1,8 +1,13 @@
-"""Summaries of evaluated episodes: rows per (suite, group, method, backend), CSV and Markdown.
+"""Summaries of evaluated episodes: rows per (suite, group, method, backend, perturbation), CSV
+and Markdown.
 
 The Markdown report has, per suite, a table shaped like the paper's Table 1 (success rate,
 arriving time, ego score, social score), a table of the further metrics, grouped bar figures
-like Figs. 6-8 and trajectory figures like Fig. 10. Every cell is produced by
+like Figs. 6-8 and trajectory figures like Fig. 10. A run under several perturbations
+(``ssw eval --perturb A;B``) shows those per-suite sections for the first perturbation (the
+reference) and adds a robustness section: per suite and backend, every method under every
+perturbation side by side (success, arriving time, ego and social score, collisions), pooled
+over the suite's groups; the CSV has every row of every perturbation. Every cell is produced by
 :func:`format_cell` from the same :class:`ssw.metrics.Estimate` that the CSV holds, so the
 report can be checked against the records (``records.jsonl``) exactly.
 """
@@ -60,23 +65,26 @@ class SummaryRow:
     backend: str
     n_episodes: int
     estimates: dict[str, Estimate] = field(default_factory=dict)
+    perturbation: str = "none"  # the evaluation condition's name (ssw.eval.conditions)
 
 
 def summary_rows(results: Sequence[EpisodeResult], seed: int = 0) -> list[SummaryRow]:
-    """One row per (suite, group, method, backend) in order of first appearance, plus an
-    ``all`` row per (suite, method, backend) for suites with more than one group."""
-    cells: dict[tuple[str, str, str, str], list[EpisodeResult]] = {}
-    pooled: dict[tuple[str, str, str], list[EpisodeResult]] = {}
+    """One row per (suite, group, method, backend, perturbation) in order of first appearance,
+    plus an ``all`` row per (suite, method, backend, perturbation) for suites with more than one
+    group."""
+    cells: dict[tuple[str, str, str, str, str], list[EpisodeResult]] = {}
+    pooled: dict[tuple[str, str, str, str], list[EpisodeResult]] = {}
     groups_of: dict[str, list[str]] = {}
     for r in results:
-        cells.setdefault((r.suite, r.group, r.method, r.backend), []).append(r)
-        pooled.setdefault((r.suite, r.method, r.backend), []).append(r)
+        p = r.perturbation
+        cells.setdefault((r.suite, r.group, r.method, r.backend, p), []).append(r)
+        pooled.setdefault((r.suite, r.method, r.backend, p), []).append(r)
         g = groups_of.setdefault(r.suite, [])
         if r.group not in g:
             g.append(r.group)
     rows: list[SummaryRow] = []
     for suite in groups_of:
-        for (su, group, method, backend), rs in cells.items():
+        for (su, group, method, backend, p), rs in cells.items():
             if su != suite:
                 continue
             ex = rs[0].extra
@@ -90,10 +98,11 @@ def summary_rows(results: Sequence[EpisodeResult], seed: int = 0) -> list[Summar
                     backend,
                     len(rs),
                     summarize([r.metrics for r in rs], seed),
+                    p,
                 )
             )
         if len(groups_of[suite]) > 1:
-            for (su, method, backend), rs in pooled.items():
+            for (su, method, backend, p), rs in pooled.items():
                 if su == suite:
                     rows.append(
                         SummaryRow(
@@ -105,9 +114,15 @@ def summary_rows(results: Sequence[EpisodeResult], seed: int = 0) -> list[Summar
                             backend,
                             len(rs),
                             summarize([r.metrics for r in rs], seed),
+                            p,
                         )
                     )
     return rows
+
+
+def perturbations_of(rows: Iterable[SummaryRow]) -> list[str]:
+    """The perturbation names in order of first appearance (the first is the reference)."""
+    return list(dict.fromkeys(r.perturbation for r in rows))
 
 
 # --------------------------------------------------------------------------- CSV
@@ -118,7 +133,8 @@ def _num(x: float) -> str:
 
 
 def csv_columns() -> list[str]:
-    cols = ["suite", "group", "scenario", "size", "method", "backend", "n_episodes"]
+    cols = ["suite", "group", "scenario", "size", "method", "backend", "perturbation"]
+    cols.append("n_episodes")
     for name, (kind, _) in SUMMARY_METRICS.items():
         cols += [name, f"{name}_lo", f"{name}_hi", f"{name}_n"]
         if kind == "mean":
@@ -132,7 +148,8 @@ def summary_csv(rows: Iterable[SummaryRow]) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(csv_columns())
     for r in rows:
-        line: list[Any] = [r.suite, r.group, r.scenario, r.size, r.method, r.backend, r.n_episodes]
+        line: list[Any] = [r.suite, r.group, r.scenario, r.size, r.method, r.backend]
+        line += [r.perturbation, r.n_episodes]
         for name, (kind, _) in SUMMARY_METRICS.items():
             e = r.estimates[name]
             line += [_num(e.value), _num(e.lo), _num(e.hi), e.n]
@@ -195,6 +212,10 @@ class ReportInfo:
     figures: dict[str, list[tuple[str, str]]] = field(
         default_factory=dict
     )  # suite -> (caption, rel path)
+    perturbations: dict[str, str] = field(default_factory=dict)  # name -> what it sets
+    robustness_figures: dict[str, list[tuple[str, str]]] = field(
+        default_factory=dict
+    )  # suite -> (caption, rel path)
 
 
 DEFINITIONS = """\
@@ -223,6 +244,41 @@ DEFINITIONS = """\
 """
 
 
+#: Columns of the robustness tables (a method under each perturbation, side by side).
+ROBUSTNESS_METRICS = (
+    "success_rate",
+    "arriving_time_s",
+    "ego_score",
+    "social_score",
+    "collision_rate",
+)
+
+
+def robustness_table(rows: Sequence[SummaryRow], perturbations: Sequence[str]) -> str:
+    """Method | Perturbation | N | the ROBUSTNESS_METRICS: one line per (method, perturbation),
+    methods in order of appearance, each method's perturbations in ``perturbations`` order."""
+    head = ["Method", "Perturbation", "N"] + [HEADERS[m] for m in ROBUSTNESS_METRICS]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    by = {(r.method, r.perturbation): r for r in rows}
+    for method in dict.fromkeys(r.method for r in rows):
+        for p in perturbations:
+            r = by.get((method, p))
+            if r is None:
+                continue
+            cells = [method, p, str(r.n_episodes)]
+            cells += [format_cell(m, r.estimates[m]) for m in ROBUSTNESS_METRICS]
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _scope_rows(rows: Sequence[SummaryRow]) -> tuple[str, list[SummaryRow]]:
+    """('all groups', the pooled rows) for a suite with several groups, else (group, rows)."""
+    groups = list(dict.fromkeys(r.group for r in rows))
+    if ALL in groups:
+        return "all groups", [r for r in rows if r.group == ALL]
+    return groups[0], [r for r in rows if r.group == groups[0]]
+
+
 def markdown_report(rows: Sequence[SummaryRow], info: ReportInfo) -> str:
     out = [f"# {info.title}", ""]
     if info.command:
@@ -232,9 +288,14 @@ def markdown_report(rows: Sequence[SummaryRow], info: ReportInfo) -> str:
         out.append("")
     if info.warnings:
         out += ["**Warnings**", ""] + [f"- {w}" for w in info.warnings] + [""]
+    perts = perturbations_of(rows)
+    ref = perts[0] if perts else "none"
+    multi = len(perts) > 1
     suites = list(dict.fromkeys(r.suite for r in rows))
+    if multi:
+        out += robustness_section(rows, perts, info, suites)
     for suite in suites:
-        srows = [r for r in rows if r.suite == suite]
+        srows = [r for r in rows if r.suite == suite and r.perturbation == ref]
         backends = list(dict.fromkeys(r.backend for r in srows))
         out += [f"## Suite `{suite}`", ""]
         if suite in info.suite_descriptions:
@@ -242,9 +303,8 @@ def markdown_report(rows: Sequence[SummaryRow], info: ReportInfo) -> str:
         for backend in backends:
             brows = [r for r in srows if r.backend == backend]
             groups = list(dict.fromkeys(r.group for r in brows))
-            overall = [r for r in brows if r.group == (ALL if ALL in groups else groups[0])]
-            tag = f" ({backend} backend)"
-            scope = "all groups" if ALL in groups else groups[0]
+            scope, overall = _scope_rows(brows)
+            tag = f" ({backend} backend, perturbation {ref})" if multi else f" ({backend} backend)"
             out += [
                 f"### Main metrics, {scope}{tag}",
                 "",
@@ -270,6 +330,35 @@ def markdown_report(rows: Sequence[SummaryRow], info: ReportInfo) -> str:
             out += [f"![{caption}]({rel})", "", f"*{caption}*", ""]
     out.append(DEFINITIONS)
     return "\n".join(out)
+
+
+def robustness_section(
+    rows: Sequence[SummaryRow], perts: Sequence[str], info: ReportInfo, suites: Sequence[str]
+) -> list[str]:
+    """The report's robustness section (runs under several perturbations)."""
+    out = ["## Robustness", ""]
+    out += [
+        "Every method on the same scenes under each perturbation (ssw.envs.perturb presets and "
+        "key=value settings, ssw.eval.conditions); the first is the reference of the per-suite "
+        "sections below. Pooled over each suite's groups; brackets are 95 % intervals.",
+        "",
+    ]
+    for p in perts:
+        out.append(f"- `{p}`: {info.perturbations.get(p, p)}")
+    out.append("")
+    for suite in suites:
+        srows = [r for r in rows if r.suite == suite]
+        for backend in dict.fromkeys(r.backend for r in srows):
+            scope, pooled = _scope_rows([r for r in srows if r.backend == backend])
+            out += [
+                f"### Robustness, suite `{suite}`, {scope} ({backend} backend)",
+                "",
+                robustness_table(pooled, perts),
+                "",
+            ]
+        for caption, rel in info.robustness_figures.get(suite, []):
+            out += [f"![{caption}]({rel})", "", f"*{caption}*", ""]
+    return out
 
 
 def write_report(

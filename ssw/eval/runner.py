@@ -10,6 +10,13 @@ Policies see the env's observation (``scan``, ``goal``) and ``raw_scan`` from ``
 policy with ``privileged = True`` (CADRL) also gets ``state``, the backend's ``WorldState``. A
 command is checked (shape (2,), finite) and clipped to the robot's limits before the env
 (``action_mode="vw"``) sees it.
+
+Perturbations (``ssw.eval.conditions``): a task's condition edits its scene (``ped_speed``) and
+installs its ``PerturbConfig`` in the env (``NavEnv.set_perturb``) before the reset, every
+episode (the env is cached per process, so a clean episode after a perturbed one is clean).
+The policy then sees the perturbed frames, odometry-based goal feature and ``raw_scan``, and its
+commands are perturbed on the way to the robot; the records (states, metrics) are the true
+world's. A privileged policy's ``state`` is the truth too (it is a privileged baseline).
 """
 
 from __future__ import annotations
@@ -24,7 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from ssw.eval.perturb import ObsPerturber, Perturbation, perturb_scene
+from ssw.envs.perturb import PerturbConfig, as_perturb_config
+from ssw.eval.conditions import NONE, Condition
 from ssw.eval.records import EpisodeResult, Trajectory, robot_path
 from ssw.eval.suites import EpisodeSpec
 from ssw.metrics import episode_metrics
@@ -55,19 +63,21 @@ class EpisodeTask:
     spec: EpisodeSpec
     method: str  # policy name or checkpoint path
     backend: str = "2d"
-    perturb: Perturbation = Perturbation()
+    condition: Condition = NONE
     keep: str = "path"
     scenario: str = ""  # labels carried into the result (plots)
     size: int = 0
 
     @property
-    def key(self) -> tuple[str, str, int, str, str]:
-        return (self.spec.suite, self.spec.group, self.spec.index, self.method, self.backend)
+    def key(self) -> tuple[str, str, int, str, str, str]:
+        s = self.spec
+        return (s.suite, s.group, s.index, self.method, self.backend, self.condition.name)
 
     @property
     def label(self) -> str:
         s = self.spec
-        return f"{s.suite}/{s.group}#{s.index} (seed {s.seed}) {self.method} [{self.backend}]"
+        pert = f" under {self.condition.name}" if self.condition.active else ""
+        return f"{s.suite}/{s.group}#{s.index} (seed {s.seed}) {self.method} [{self.backend}]{pert}"
 
 
 # --------------------------------------------------------------------------- per-process caches
@@ -159,16 +169,22 @@ def run_episode(
     scene: Scene,
     method: str = "",
     backend: str = "2d",
-    perturb: Perturbation | None = None,
+    perturb: PerturbConfig | str | None = None,
 ) -> EpisodeRecord:
-    """Run ``policy`` on ``scene`` in ``env`` until the episode ends; return the full record."""
-    obs, info = env.reset(seed=int(scene.seed), options={"scene": scene})
+    """Run ``policy`` on ``scene`` in ``env`` until the episode ends; return the full record.
+
+    ``perturb`` (a PerturbConfig, preset / key=value text or None = none) is installed in the
+    env before the reset, also when it is none (the env may be reused).
+    """
     u = env.unwrapped
+    if hasattr(u, "set_perturb"):
+        u.set_perturb(as_perturb_config(perturb))
+    elif perturb is not None and as_perturb_config(perturb).active:
+        raise ValueError(f"env {type(u).__name__} cannot be perturbed (no set_perturb)")
+    obs, info = env.reset(seed=int(scene.seed), options={"scene": scene})
     world = u.world
     robot = getattr(u, "robot", None)
     max_v, max_w = _robot_limits(env)
-    max_range = float(np.max(env.observation_space["scan"].high))
-    pert = ObsPerturber(perturb or Perturbation(), scene.seed, max_range)
     policy.reset({"scene": scene, "robot": robot, "dt": scene.dt})
     privileged = bool(getattr(policy, "privileged", False))
     states = [world.state()]
@@ -185,12 +201,10 @@ def run_episode(
         pobs: dict[str, Any] = {"scan": obs["scan"], "goal": obs["goal"], "raw_scan": raw}
         if privileged:
             pobs["state"] = world.state()
-        pobs = pert.obs(pobs)
         cmd = np.asarray(policy.act(pobs), dtype=np.float64)
         if cmd.shape != (2,) or not np.all(np.isfinite(cmd)):
             raise ValueError(f"policy {method!r} returned {cmd!r}; expected finite (v, omega)")
         cmd = np.array([np.clip(cmd[0], -max_v, max_v), np.clip(cmd[1], -max_w, max_w)])
-        cmd = pert.cmd(cmd)
         obs, _, terminated, truncated, info = env.step(cmd)
         cmds.append(cmd)
         states.append(world.state())
@@ -220,11 +234,11 @@ def run_episode(
 
 
 def task_scene(task: EpisodeTask) -> Scene:
-    """The (perturbed) scene of a task, from the pure generator."""
+    """The scene of a task, from the pure generator, with its condition's scene edits."""
     from ssw.scenarios import generate
 
     s = task.spec
-    return perturb_scene(generate(s.generator, s.seed, s.cfg_dict()), task.perturb)
+    return task.condition.apply_to_scene(generate(s.generator, s.seed, s.cfg_dict()))
 
 
 def run_task(task: EpisodeTask) -> EpisodeResult:
@@ -234,7 +248,7 @@ def run_task(task: EpisodeTask) -> EpisodeResult:
         scene = task_scene(task)
         env = _env(task.spec.generator, task.backend)
         record = run_episode(
-            env, fresh_policy(task.method), scene, task.method, task.backend, task.perturb
+            env, fresh_policy(task.method), scene, task.method, task.backend, task.condition.perturb
         )
         return result_from_record(task, record, time.perf_counter() - t0)
     except Exception as e:
@@ -251,8 +265,6 @@ def result_from_record(
         traj = Trajectory.from_record(record, PED_STRIDE[task.keep])
         scene_d = record.scene.to_dict()
     extra: dict[str, Any] = {"scenario": task.scenario, "size": task.size, "keep": task.keep}
-    if task.perturb.active:
-        extra["perturb"] = task.perturb.label()
     return EpisodeResult(
         suite=s.suite,
         group=s.group,
@@ -267,7 +279,7 @@ def result_from_record(
         scene=scene_d,
         extra=extra,
         cfg=s.cfg_dict(),
-        perturb=task.perturb.to_dict() if task.perturb.active else None,
+        condition=task.condition.to_dict() if task.condition != NONE else None,
         wall_s=wall_s,
     )
 
@@ -282,12 +294,12 @@ def task_of(result: EpisodeResult, keep: str = "path") -> EpisodeTask:
         tuple(sorted(result.cfg.items())),
         result.seed,
     )
-    perturb = Perturbation(**result.perturb) if result.perturb else Perturbation()
+    cond = Condition.from_dict(result.condition, "record") if result.condition else NONE
     return EpisodeTask(
         spec,
         result.method,
         result.backend,
-        perturb,
+        cond,
         keep,
         str(result.extra.get("scenario", "")),
         int(result.extra.get("size", 0)),
@@ -300,5 +312,5 @@ def replay(result: EpisodeResult) -> EpisodeRecord:
     scene = task_scene(task)
     env = _env(task.spec.generator, task.backend)
     return run_episode(
-        env, fresh_policy(task.method), scene, task.method, task.backend, task.perturb
+        env, fresh_policy(task.method), scene, task.method, task.backend, task.condition.perturb
     )

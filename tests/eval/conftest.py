@@ -4,19 +4,28 @@ from __future__ import annotations
 
 import pytest
 
+from ssw.eval.conditions import parse_condition
 from ssw.eval.runner import EpisodeTask
 from ssw.eval.suites import custom_suite, episode_specs
 
 
 def small_tasks() -> list[EpisodeTask]:
-    """12 quick episodes: a 4-pedestrian crowd and two maps, two baselines, some trajectories."""
+    """16 quick episodes: a 4-pedestrian crowd and two maps, two baselines, some trajectories;
+    then two crowd scenes of greedy under the "real" and the randomised "train_dr"
+    perturbations (sensor and actuation noise drawn per episode)."""
     specs = episode_specs(custom_suite("tiny-crowd", "crowd", {"n_pedestrians": 4}, 4, 30))
-    specs += episode_specs(custom_suite("tiny-maps", "mapless", {"fixed_target": True}, 2, 40))
-    return [
+    maps = episode_specs(custom_suite("tiny-maps", "mapless", {"fixed_target": True}, 2, 40))
+    tasks = [
         EpisodeTask(s, m, keep="trajectory" if s.index == 0 else "path")
-        for s in specs
+        for s in specs + maps
         for m in ("straight", "greedy")
     ]
+    tasks += [
+        EpisodeTask(s, "greedy", condition=parse_condition(p))
+        for s in specs[:2]
+        for p in ("real", "train_dr,ped_speed=1.2")
+    ]
+    return tasks
 
 
 @pytest.fixture(scope="session")

@@ -29,7 +29,9 @@ def test_unknown_method_fails_with_the_valid_names(capsys):
 @pytest.mark.parametrize(
     "args, needle",
     [
-        (["--perturb", "wind=2"], "bad perturbation"),
+        (["--perturb", "wind=2"], "bad perturbation key 'wind'"),
+        (["--perturb", "odom_drift;odom_drift"], "'odom_drift' is given twice"),
+        (["--perturb-sweep", "--perturb", "radius"], "'radius' is given twice"),
         (["--backend", "3d"], "unknown backend '3d'"),
         (["--workers", "0"], "--workers"),
     ],
@@ -53,10 +55,31 @@ def test_tiny_run_writes_report_and_video(capsys, tmp_path):
     assert [v.suffix for v in vids] == [".gif"]
 
 
-def test_list_names_every_suite_and_method(capsys):
+def test_list_names_every_suite_method_and_perturbation_preset(capsys):
+    from ssw.envs.perturb import PERTURBATIONS
     from ssw.policies import POLICY_NAMES
 
     assert main(["eval", "--list"]) == 0
     out = capsys.readouterr().out
     assert all(name in out for name in SUITES)
     assert all(name in out for name in POLICY_NAMES)
+    assert all(f"   {name:<15} {cfg.label()}" in out for name, cfg in PERTURBATIONS.items())
+
+
+def test_perturb_sweep_runs_every_preset_side_by_side(capsys, tmp_path):
+    from ssw.envs.perturb import PERTURBATIONS
+    from ssw.eval.records import read_results
+
+    out = tmp_path / "sweep"
+    argv = ["eval", "--suite", "mapless", "--methods", "straight", "--episodes", "1"]
+    argv += ["--workers", "1", "--out", str(out), "--no-progress", "--no-figures"]
+    assert main([*argv, "--perturb-sweep", "--perturb", "ped_speed=2"]) == 0
+    names = [*PERTURBATIONS, "ped_speed=2"]
+    text = capsys.readouterr().out
+    assert f"{len(names)} episodes" in text
+    assert [ln.split()[3] for ln in text.splitlines()[1:]] == names  # one line per perturbation
+    assert [r.perturbation for r in read_results(out / "records.jsonl")] == names
+    report = (out / "report.md").read_text()
+    assert "--perturb-sweep --perturb ped_speed=2" in report  # the command that reproduces it
+    robust = report.split("### Robustness, suite `mapless`")[1].split("\n\n")[1]
+    assert [ln.split(" | ")[1] for ln in robust.splitlines()[2:]] == names

@@ -18,6 +18,11 @@ def test_two_workers_equal_serial_and_order_does_not_matter(serial_results, task
     outcomes = {r.metrics.outcome for r in serial_results}
     assert len(outcomes) >= 2
     assert any(r.metrics.social_violation_steps > 0 for r in serial_results)
+    # the perturbed episodes are recorded as such and differ from their clean twins
+    pert = [r for r in serial_results if r.perturbation != "none"]
+    assert [r.perturbation for r in pert] == ["real", "train_dr,ped_speed=1.2"] * 2
+    clean = {r.key[:5]: r for r in serial_results if r.perturbation == "none"}
+    assert all(r.metrics != clean[r.key[:5]].metrics for r in pert)
 
 
 def test_duplicate_tasks_are_rejected(tasks):

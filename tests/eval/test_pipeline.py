@@ -142,3 +142,41 @@ def test_cadrl_is_left_out_of_non_crowd_suites_with_a_note():
     assert {t.method for t in tasks if t.spec.suite == "mapless"} == {"straight"}
     assert {t.method for t in tasks if t.spec.suite == "crowd"} == {"cadrl", "straight"}
     assert notes == ["cadrl is not run on suite mapless (crowd suites only, as in the paper)"]
+
+
+def test_several_perturbations_run_on_the_same_scenes_side_by_side(tmp_path):
+    from ssw.eval.conditions import parse_conditions
+
+    conds = parse_conditions("none;actuation_delay;ped_speed=2")
+    cfg = EvalConfig(
+        suites=("mapless",), methods=("straight", "greedy"), episodes=2, perturbations=conds
+    )
+    run = evaluate(cfg, tmp_path / "run", progress=False)
+    recs = read_results(tmp_path / "run" / "records.jsonl")
+    tasks, _ = build_tasks([resize(get_suite("mapless"), 2)], ["straight", "greedy"], cfg)
+    assert [r.key for r in recs] == [t.key for t in tasks] and len(recs) == 2 * 2 * 3
+    assert {r.seed for r in recs if r.perturbation == "ped_speed=2"} == {r.seed for r in recs}
+    # trajectories only for the reference perturbation (the first)
+    assert {r.perturbation for r in recs if r.trajectory is not None} == {"none"}
+    # a 2-step command delay costs exactly 2 steps on a map without pedestrians, and
+    # ped_speed is a no-op there: the same episodes as unperturbed
+    by = {(r.method, r.index, r.perturbation): r.metrics for r in recs}
+    for m in ("straight", "greedy"):
+        for i in range(2):
+            assert by[(m, i, "ped_speed=2")] == by[(m, i, "none")]
+            assert by[(m, i, "actuation_delay")].steps == by[(m, i, "none")].steps + 2
+    text = (tmp_path / "run" / "report.md").read_text()
+    tables = [t for s, scope, t in report_tables(text) if scope.startswith("Robustness")]
+    assert len(tables) == 1
+    rows = {(r.method, r.perturbation): r for r in run.rows}
+    head, body = tables[0][0], tables[0][1:]
+    assert [(c[0], c[1]) for c in body] == [
+        (m, p) for m in ("straight", "greedy") for p in ("none", "actuation_delay", "ped_speed=2")
+    ]
+    for cells in body:
+        ref = rows[(cells[0], cells[1])]
+        for h, c in zip(head[3:], cells[3:], strict=True):
+            assert c == format_cell(METRIC_OF[h], ref.estimates[METRIC_OF[h]])
+    assert (tmp_path / "run" / "figures" / "mapless_robustness.png").is_file()
+    saved = json.loads((tmp_path / "run" / "config.json").read_text())["config"]
+    assert [c["name"] for c in saved["perturbations"]] == ["none", "actuation_delay", "ped_speed=2"]

@@ -12,12 +12,14 @@ ray = pytest.importorskip("ray", reason="ray is not installed (pip install 'ssw[
 
 
 def test_local_ray_cluster_equals_serial(serial_results, tasks):
-    # Half of the small list keeps the test short (starting Ray alone takes ~10 s on 2 cores).
-    n = 6
+    # Part of the small list keeps the test short (starting Ray alone takes ~10 s on 2 cores):
+    # four clean episodes and two perturbed ones.
+    pick = [0, 1, 2, 3, -2, -1]
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
-        res = run_tasks(tasks()[:n], workers=2, ray_address="local")
+        res = run_tasks([tasks()[i] for i in pick], workers=2, ray_address="local")
     finally:
         ray.shutdown()
-    assert summary_csv(summary_rows(res)) == summary_csv(summary_rows(serial_results[:n]))
-    assert dumps_results(res) == dumps_results(serial_results[:n])
+    want = [serial_results[i] for i in pick]
+    assert summary_csv(summary_rows(res)) == summary_csv(summary_rows(want))
+    assert dumps_results(res) == dumps_results(want)

@@ -121,6 +121,56 @@ def test_markdown_has_tables_per_backend_warnings_and_definitions():
     assert "| greedy | 20 | 65 % [" in text
 
 
+def perturbed(r: EpisodeResult, name: str, m: EpisodeMetrics) -> EpisodeResult:
+    from ssw.eval.conditions import parse_condition
+
+    return EpisodeResult(
+        **{**r.__dict__, "metrics": m, "condition": parse_condition(name).to_dict()}
+    )
+
+
+def test_perturbations_get_their_own_rows_and_a_side_by_side_table():
+    from ssw.eval.report import perturbations_of, robustness_table
+
+    base = [r for r in hand_results() if r.backend == "2d"]
+    # under "dropout" episode i collides for i >= 3 (3 of 10 succeed per group); under
+    # "ped_speed=2" every episode has 5 social violation steps more
+    drop = [
+        perturbed(r, "dropout", metrics("reached" if r.index < 3 else "collision", 60 + r.index))
+        for r in base
+    ]
+    fast = [
+        perturbed(r, "ped_speed=2", metrics(r.metrics.outcome, 60 + r.index, social=5))
+        for r in base
+    ]
+    rows = summary_rows(base + drop + fast)
+    assert perturbations_of(rows) == ["none", "dropout", "ped_speed=2"]
+    by = {(r.group, r.perturbation): r for r in rows}
+    assert len(rows) == 3 * 3  # 2 groups + all, per perturbation
+    assert by[(ALL, "none")].estimates["success_rate"].value == pytest.approx(13 / 20)
+    assert by[(ALL, "dropout")].estimates["success_rate"].value == pytest.approx(6 / 20)
+    assert by[(ALL, "dropout")].estimates["collision_rate"].value == pytest.approx(14 / 20)
+    soc = np.mean([(1 - 5 / (60 + i)) * 100 for i in range(10)])
+    assert by[("crossing-4", "ped_speed=2")].estimates["social_score"].value == pytest.approx(soc)
+    table = list(csv.DictReader(io.StringIO(summary_csv(rows))))
+    assert [t["perturbation"] for t in table] == [r.perturbation for r in rows]
+    # the side-by-side table: one line per (method, perturbation), cells from the same rows
+    pooled = [r for r in rows if r.group == ALL]
+    lines = robustness_table(pooled, ["none", "dropout", "ped_speed=2"]).splitlines()[2:]
+    assert [ln.split(" | ")[1] for ln in lines] == ["none", "dropout", "ped_speed=2"]
+    cell = format_cell("success_rate", by[(ALL, "dropout")].estimates["success_rate"])
+    assert lines[1].startswith(f"| greedy | dropout | 20 | {cell} |")
+    text = markdown_report(
+        rows, ReportInfo(perturbations={"dropout": "dropout (dropout_prob=0.05)"})
+    )
+    assert text.count("### Robustness, suite `crowd`, all groups (2d backend)") == 1
+    assert "- `dropout`: dropout (dropout_prob=0.05)" in text
+    # the per-suite tables are the reference perturbation's (the first)
+    assert "### Main metrics, all groups (2d backend, perturbation none)" in text
+    suite_part = text.split("## Suite")[1]
+    assert "| greedy | 20 | 65 % [" in suite_part and "30 %" not in suite_part
+
+
 def test_records_round_trip_exactly(tmp_path):
     rs = hand_results()
     write_results(tmp_path / "r.jsonl", rs)
@@ -130,3 +180,13 @@ def test_records_round_trip_exactly(tmp_path):
     (tmp_path / "bad.jsonl").write_text('{"suite": "x"}\n')
     with pytest.raises(ValueError, match="bad.jsonl:1"):
         read_results(tmp_path / "bad.jsonl")
+    # the conditions of perturbed episodes come back, and the old format is refused
+    p = [perturbed(r, "real", r.metrics) for r in rs[:2]]
+    write_results(tmp_path / "p.jsonl", p)
+    back = read_results(tmp_path / "p.jsonl")
+    assert [r.condition for r in back] == [r.condition for r in p]
+    assert [r.key for r in back] == [(*r.key[:5], "real") for r in rs[:2]]
+    old = dumps_results(rs[:1]).replace('"condition":null', '"perturb":{"scan_noise":0.05}')
+    (tmp_path / "old.jsonl").write_text(old)
+    with pytest.raises(ValueError, match="old.jsonl:1: .*old 'perturb' format"):
+        read_results(tmp_path / "old.jsonl")

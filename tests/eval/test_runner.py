@@ -109,12 +109,11 @@ def test_task_errors_name_the_episode():
 
 
 def test_a_stored_result_replays_to_the_same_episode(tmp_path):
-    from ssw.eval.perturb import Perturbation
     from ssw.eval.records import read_results, write_results
     from ssw.eval.runner import replay, task_of
 
     spec = episode_specs(custom_suite("tiny", "crowd", {"n_pedestrians": 4}, 1, seed_base=3))[0]
-    task = EpisodeTask(spec, "greedy", perturb=Perturbation(scan_noise=0.05, cmd_delay=1))
+    task = EpisodeTask(spec, "greedy")  # perturbed replays: test_conditions.py
     res = run_task(task)
     write_results(tmp_path / "r.jsonl", [res])
     (back,) = read_results(tmp_path / "r.jsonl")
