@@ -9,6 +9,8 @@ table per metric group, with 95 % intervals, that it also writes to ``baselines.
     python eval/baseline_figures.py --workers 2
     python eval/baseline_figures.py --episodes 10      # a quick look (10 per group)
     python eval/baseline_figures.py --from eval/reports/baselines/records.jsonl  # re-tabulate
+    python eval/baseline_figures.py --methods cadrl --suites crowd-large --out runs/cadrl-only
+    python eval/baseline_figures.py --from runs/a/records.jsonl runs/b/records.jsonl  # merge
 """
 
 from __future__ import annotations
@@ -81,16 +83,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--episodes", type=int, help="scenes per group (default: the suites' own)")
     p.add_argument("--methods", default=",".join(METHODS))
-    p.add_argument("--from", dest="records", help="tabulate an existing records.jsonl")
+    p.add_argument("--suites", default=",".join(SUITES))
+    p.add_argument(
+        "--from", dest="records", nargs="+", help="tabulate existing records.jsonl file(s)"
+    )
     a = p.parse_args(argv)
     out = Path(a.out)
     if a.records:
-        results = read_results(a.records)
+        results = [r for path in a.records for r in read_results(path)]
     else:
         from ssw.eval.pipeline import EvalConfig, evaluate
 
         cfg = EvalConfig(
-            suites=SUITES,
+            suites=tuple(x for x in a.suites.split(",") if x),
             methods=tuple(m for m in a.methods.split(",") if m),
             episodes=a.episodes,
             workers=a.workers,
