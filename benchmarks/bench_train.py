@@ -1,0 +1,139 @@
+"""DDPG learner speed: replay sampling + update (actor + critic + targets), batch 128.
+
+Prints updates/s on ``--threads`` torch threads (the issue's target: >= 100 updates/s on 2
+cores), split into sampling (numba, serial: gather + calibrate the 40-frame histories of o and
+o') and the update itself, and the same for the textbook update that recomputes the critic's
+trunk for the actor loss. The buffer is filled with synthetic frames (the learner's cost does not depend
+on their content). Optionally (``--env``) also times env steps/s of ``ssw/Train-v0``.
+
+    python benchmarks/bench_train.py [--threads 2] [--updates 200] [--env]
+                                     [--conv-channels 16] [--trunk-dim 128]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+import torch
+
+from ssw.rl.buffer import ReplayBuffer
+from ssw.rl.ddpg import DDPG, Batch, DDPGConfig
+from ssw.rl.networks import NetConfig
+
+
+def fill(buf: ReplayBuffer, n: int, rng: np.random.Generator) -> None:
+    nb = buf.n_beams
+    while buf.written < n:
+        h = rng.uniform(-np.pi, np.pi)
+        buf.add_reset(rng.uniform(0.1, 10, (2, nb)), np.array([h, h]), rng.normal(size=4))
+        steps = int(rng.integers(20, 400))
+        for t in range(steps):
+            h += rng.normal(0, 0.05)
+            buf.add_step(
+                rng.uniform(-1.5, 1.5, 2),
+                -0.01,
+                False,
+                t == steps - 1,
+                rng.uniform(0.1, 10, (2, nb)),
+                np.array([h - 0.02, h]),
+                rng.normal(size=4),
+            )
+
+
+def time_learner(agent: DDPG, buf: ReplayBuffer, n: int, batch: int, n_step: int) -> dict:
+    """Best-of-chunks timing (chunks of 10 updates): the machine is shared, and the fastest
+    chunk is the closest to the learner's own cost; the mean is printed too."""
+    gamma = agent.cfg.gamma
+    for _ in range(10):  # warm-up (numba compile, allocator)
+        agent.update(Batch.from_numpy(buf.sample(batch, gamma, n_step)))
+    best_s = best_u = float("inf")
+    tot = 0.0
+    chunks = max(1, n // 10)
+    for _ in range(chunks):
+        t_s = t_u = 0.0
+        for _ in range(10):
+            t0 = time.perf_counter()
+            b = Batch.from_numpy(buf.sample(batch, gamma, n_step))
+            t1 = time.perf_counter()
+            agent.update(b)
+            t2 = time.perf_counter()
+            t_s += t1 - t0
+            t_u += t2 - t1
+        tot += t_s + t_u
+        if (t_s + t_u) / 10 < best_s + best_u:
+            best_s, best_u = t_s / 10, t_u / 10
+    return {
+        "updates_per_s": 1.0 / (best_s + best_u),
+        "mean_updates_per_s": 10 * chunks / tot,
+        "sample_ms": 1e3 * best_s,
+        "update_ms": 1e3 * best_u,
+    }
+
+
+def time_env(steps: int) -> float:
+    import gymnasium as gym
+
+    import ssw.envs  # noqa: F401  (registers the ids)
+
+    env = gym.make("ssw/Train-v0", reward="ego")
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        _, _, term, trunc, _ = env.step(rng.uniform(-1.5, 1.5, 2).astype(np.float32))
+        if term or trunc:
+            env.reset()
+    dt = time.perf_counter() - t0
+    env.close()
+    return steps / dt
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--updates", type=int, default=200)
+    ap.add_argument("--batch", type=int, default=128)
+    ap.add_argument("--n-step", type=int, default=1)
+    ap.add_argument("--env", action="store_true", help="also time env steps/s")
+    ap.add_argument("--conv-channels", type=int, default=NetConfig.conv_channels)
+    ap.add_argument("--trunk-dim", type=int, default=NetConfig.trunk_dim)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    net = NetConfig(conv_channels=args.conv_channels, trunk_dim=args.trunk_dim)
+    buf = ReplayBuffer(100_000, seed=0)
+    fill(buf, 20_000, np.random.default_rng(0))
+    print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch {args.batch}")
+    print(
+        f"replay: {buf.nbytes / buf.capacity:.0f} B per transition of capacity "
+        f"-> {buf.nbytes / buf.capacity * 1e6 / 2**30:.2f} GiB per 1M transitions"
+    )
+    for reuse in (True, False):
+        agent = DDPG(net, DDPGConfig(reuse_critic_features=reuse), seed=0)
+        r = time_learner(agent, buf, args.updates, args.batch, args.n_step)
+        label = "reused critic features" if reuse else "textbook (recomputed) "
+        print(
+            f"DDPG {label}: {r['updates_per_s']:6.1f} updates/s best "
+            f"(sample {r['sample_ms']:.2f} ms + update {r['update_ms']:.2f} ms), "
+            f"{r['mean_updates_per_s']:.1f} mean"
+        )
+    n_act = sum(p.numel() for p in agent.actor.parameters())
+    n_crit = sum(p.numel() for p in agent.critic.parameters())
+    print(f"parameters: actor {n_act}, critic {n_crit}; net {dataclasses.asdict(net)}")
+    obs_s = torch.zeros(1, net.n_frames, net.n_beams)
+    obs_g = torch.zeros(1, 4)
+    with torch.no_grad():
+        for _ in range(20):
+            agent.actor(obs_s, obs_g)
+        t0 = time.perf_counter()
+        for _ in range(500):
+            agent.actor(obs_s, obs_g)
+    print(f"actor inference (batch 1): {1e3 * (time.perf_counter() - t0) / 500:.3f} ms")
+    if args.env:
+        print(f"env ssw/Train-v0 random actions: {time_env(2000):.0f} steps/s")
+
+
+if __name__ == "__main__":
+    main()

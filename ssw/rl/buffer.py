@@ -1,0 +1,377 @@
+"""Frame-level replay buffer: each laser frame is stored once, not 40 times per transition.
+
+The env's observation o_m is the last ``n_frames`` (40) pooled laser frames, calibrated to the
+newest heading (``ssw.task.observation``). Consecutive observations share 38 of their 40
+frames, so the buffer stores events of one env stream in slots instead of observations:
+
+- a *reset slot* per episode start: the ``frames_per_step`` (2) frames the backend took at
+  load, their headings, and the goal feature of o_0;
+- a *step slot* per env step: the action, reward, terminated, truncated, the step's new frames
+  and headings, and the goal feature of o_{t+1}.
+
+Sampling step slot k rebuilds o_t from the frames of slots ..k-1 and o_{t+1} from slots ..k,
+exactly as ``MotionHistory`` does in the env: frames before the episode's start read the reset
+slot's newest frame (the env fills its history with 40 copies of it), and every frame is
+calibrated to the window's newest heading with the rule of ``ssw.task.calibrate_history``
+(a batched numba kernel here, tested equal to it). Frames are stored as uint16 codes of
+max_range / 65535 (0.15 mm at 10 m, far below the laser's 1 cm noise; 0 and max_range are
+exact), so a sampled history equals the env's observation to within 0.08 mm, and equals
+``calibrate_history`` of the stored (decoded) frames exactly.
+
+Per slot: 2 x 216 uint16 frames (864 B) + 2 float64 headings + goal, action, reward, flags
+and the episode start index: 919 B. ``ReplayBuffer(capacity)`` holds ``capacity`` transitions
+plus ``capacity // 4`` reset slots (episodes of >= 4 steps on average; with shorter episodes
+the oldest transitions are overwritten earlier), i.e. 1.15 GB for 1,000,000 transitions.
+
+Bootstrap (DESIGN.md §6): terminated (goal, collision) transitions do not bootstrap; truncated
+(timeout) ones bootstrap from o_{t+1}. With ``n_step`` > 1 a sample sums up to n rewards of
+the same episode, stopping at the first terminated or truncated step, and returns
+discount = gamma^m (1 - terminated) for the m steps it summed.
+
+One buffer takes one env stream (reset, step, step, ..., reset, ...): slots of an episode are
+contiguous, which is what makes the frame windows plain index ranges.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from ssw.rl.checkpoint import current_umask
+
+#: Reset slots allowed per transition of capacity (see module doc).
+RESET_RESERVE = 0.25
+
+
+#: Frames are stored as uint16 codes: range [m] = code * max_range / 65535 (see module doc).
+CODE_MAX = 65535
+
+
+def encode_frames(frames: np.ndarray, max_range: float) -> np.ndarray:
+    """Ranges [m] -> uint16 codes (clipped to [0, max_range]; max_range is code 65535)."""
+    f = np.clip(np.asarray(frames, dtype=np.float64), 0.0, max_range)
+    return np.rint(f * (CODE_MAX / max_range)).astype(np.uint16)
+
+
+def decode_table(max_range: float) -> np.ndarray:
+    """float32 range [m] of every uint16 code (65536,): code 65535 reads exactly max_range."""
+    t = (np.arange(CODE_MAX + 1, dtype=np.float64) * (max_range / CODE_MAX)).astype(np.float32)
+    t[CODE_MAX] = np.float32(max_range)
+    return t
+
+
+@njit(cache=True)
+def _calibrated_row(codes, heads, table, r, ref, beam_step_rad, mr, row):  # pragma: no cover
+    """row[:] = frame r of flat storage ``codes`` calibrated to heading ``ref``.
+
+    The shift is ``ssw.task.calibrate_history``'s: s = rint(wrap(h_r - ref) / beam_step) with
+    wrap(a) = (a + pi) % (2 pi) - pi (floored modulo, as numpy's), clipped to +-n_beams;
+    row[j] = frame[j - s], max_range where j - s falls outside the field of view.
+    """
+    n_beams = codes.shape[1]
+    a = heads[r] - ref
+    w = (a + np.pi) % (2.0 * np.pi) - np.pi
+    s = int(np.rint(w / beam_step_rad))
+    s = min(max(s, -n_beams), n_beams)
+    lo = max(s, 0)
+    hi = min(n_beams + s, n_beams)
+    for j in range(lo):
+        row[j] = mr
+    for j in range(lo, hi):
+        row[j] = table[codes[r, j - s]]
+    for j in range(hi, n_beams):
+        row[j] = mr
+
+
+@njit(cache=True)
+def _gather_calibrated(codes, heads, table, idx, beam_step_rad, max_range, out):  # pragma: no cover
+    """out[b] (n_frames, n_beams) = calibrated history of flat frames idx[b] (oldest first).
+
+    Serial on purpose: on a busy 2-core machine a parallel kernel's threads contend with
+    torch's (measured: 5 ms serial vs 37 ms with 2 numba threads under load).
+    """
+    n_batch, n_frames = idx.shape
+    mr = np.float32(max_range)
+    for b in range(n_batch):
+        ref = heads[idx[b, n_frames - 1]]
+        for f in range(n_frames):
+            _calibrated_row(codes, heads, table, idx[b, f], ref, beam_step_rad, mr, out[b, f])
+
+
+class ReplayBuffer:
+    """Ring buffer of reset/step slots of one env stream (see module doc)."""
+
+    def __init__(
+        self,
+        capacity: int,
+        n_frames: int = 40,
+        n_beams: int = 216,
+        frames_per_step: int = 2,
+        fov_rad: float = 1.5 * math.pi,
+        max_range: float = 10.0,
+        seed: int = 0,
+    ) -> None:
+        if capacity < 1:
+            raise ValueError(f"ReplayBuffer: capacity must be >= 1, got {capacity}")
+        if n_frames % frames_per_step:
+            raise ValueError("ReplayBuffer: n_frames must be a multiple of frames_per_step")
+        self.capacity = int(capacity)
+        self.n_frames, self.n_beams, self.fps = int(n_frames), int(n_beams), int(frames_per_step)
+        self.fov_rad, self.max_range = float(fov_rad), float(max_range)
+        self.beam_step_rad = self.fov_rad / self.n_beams  # as MotionHistory computes it
+        # One window of o_m spans n_frames / fps slots; keep at least a few windows in the ring.
+        self.n_slots = max(self.capacity + int(self.capacity * RESET_RESERVE), 4 * n_frames)
+        s, h, b = self.n_slots, self.fps, self.n_beams
+        self.frames = np.zeros((s, h, b), dtype=np.uint16)  # range codes (encode_frames)
+        self.headings = np.zeros((s, h), dtype=np.float64)
+        self.goal = np.zeros((s, 4), dtype=np.float32)
+        self.action = np.zeros((s, 2), dtype=np.float32)
+        self.reward = np.zeros(s, dtype=np.float32)
+        self.terminated = np.zeros(s, dtype=bool)
+        self.truncated = np.zeros(s, dtype=bool)
+        self.is_step = np.zeros(s, dtype=bool)
+        self.ep_start = np.zeros(s, dtype=np.int64)  # global index of the episode's reset slot
+        self._n_steps = 0  # step slots held
+        self.written = 0  # slots written so far (global counter; slot k lives at k % n_slots)
+        self._episode: int | None = None  # reset slot of the open episode, None if none open
+        self.rng = np.random.default_rng(seed)
+        self._table = decode_table(self.max_range)
+
+    # ------------------------------------------------------------------ sizes
+    _ARRAYS = (
+        "frames",
+        "headings",
+        "goal",
+        "action",
+        "reward",
+        "terminated",
+        "truncated",
+        "is_step",
+        "ep_start",
+    )
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the buffer's arrays."""
+        return sum(getattr(self, k).nbytes for k in self._ARRAYS)
+
+    def __len__(self) -> int:
+        """Number of step slots held (transitions; the few at the ring's tail whose history
+        was overwritten are counted but no longer sampled)."""
+        return self._n_steps
+
+    # ------------------------------------------------------------------ writing
+    def _write(
+        self, frames: np.ndarray, headings: np.ndarray, goal: np.ndarray, is_step: bool
+    ) -> int:
+        frames = np.asarray(frames)
+        headings = np.asarray(headings, dtype=np.float64)
+        if frames.shape != (self.fps, self.n_beams) or headings.shape != (self.fps,):
+            raise ValueError(
+                f"ReplayBuffer: frames must be ({self.fps}, {self.n_beams}) and headings "
+                f"({self.fps},), got {frames.shape} and {headings.shape}"
+            )
+        k = self.written
+        i = k % self.n_slots
+        codes = encode_frames(frames, self.max_range)
+        if k >= self.n_slots and self.is_step[i]:
+            self._n_steps -= 1
+        self._n_steps += int(is_step)
+        self.is_step[i] = is_step
+        self.frames[i] = codes
+        self.headings[i] = headings
+        self.goal[i] = goal
+        self.written = k + 1
+        return i
+
+    def add_reset(self, frames: np.ndarray, headings: np.ndarray, goal: np.ndarray) -> None:
+        """Start an episode: the pooled frames (fps, n_beams) [m] taken at load, their headings
+        [rad] and the goal feature of o_0."""
+        k = self.written
+        i = self._write(frames, headings, goal, is_step=False)
+        self.terminated[i] = self.truncated[i] = False
+        self.action[i] = 0.0
+        self.reward[i] = 0.0
+        self.ep_start[i] = k
+        self._episode = k
+
+    def add_step(
+        self,
+        action: np.ndarray,
+        reward: float,
+        terminated: bool,
+        truncated: bool,
+        frames: np.ndarray,
+        headings: np.ndarray,
+        next_goal: np.ndarray,
+    ) -> None:
+        """One env step: a_t, r_t, the flags, the step's new frames/headings and o_{t+1}'s goal."""
+        if self._episode is None:
+            raise RuntimeError("ReplayBuffer.add_step without an open episode (call add_reset)")
+        i = self._write(frames, headings, next_goal, is_step=True)
+        self.action[i] = action
+        self.reward[i] = reward
+        self.terminated[i] = bool(terminated)
+        self.truncated[i] = bool(truncated)
+        self.ep_start[i] = self._episode
+        if terminated or truncated:
+            self._episode = None
+
+    # ------------------------------------------------------------------ reading
+    def _oldest_needed(self, k: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """Oldest slot that the o_t window of step slot k reads."""
+        return np.maximum(k - self.n_frames // self.fps, start)
+
+    def _sample_slots(self, batch_size: int) -> np.ndarray:
+        lo = max(0, self.written - self.n_slots)
+        hi = self.written
+        if len(self) == 0:
+            raise ValueError("ReplayBuffer.sample: the buffer holds no transitions")
+        out: list[np.ndarray] = []
+        got = 0
+        for _ in range(1000):
+            k = self.rng.integers(lo, hi, size=2 * batch_size)
+            i = k % self.n_slots
+            ok = self.is_step[i] & (self._oldest_needed(k, self.ep_start[i]) >= lo)
+            out.append(k[ok])
+            got += int(ok.sum())
+            if got >= batch_size:
+                return np.concatenate(out)[:batch_size]
+        raise ValueError("ReplayBuffer.sample: no sampleable transition (too few slots written)")
+
+    def _frame_index(self, end_slot: np.ndarray, start_slot: np.ndarray) -> np.ndarray:
+        """Flat frame indices (B, n_frames), oldest first, of the histories ending at the last
+        frame of global slots ``end_slot``; frames before the episode's reset slot
+        ``start_slot`` read the reset slot's newest frame (as ``MotionHistory.reset``)."""
+        end = end_slot[:, None] * self.fps + (self.fps - 1)
+        g = end - (self.n_frames - 1) + np.arange(self.n_frames)[None, :]
+        g = np.maximum(g, start_slot[:, None] * self.fps + (self.fps - 1))
+        return g % (self.n_slots * self.fps)
+
+    def history(self, end_slot: np.ndarray, start_slot: np.ndarray) -> np.ndarray:
+        """Calibrated o_m (B, n_frames, n_beams) float32 [m] of the histories ending at global
+        slots ``end_slot`` (see ``_frame_index``)."""
+        flat = self._frame_index(np.asarray(end_slot), np.asarray(start_slot))
+        out = np.empty((len(flat), self.n_frames, self.n_beams), dtype=np.float32)
+        _gather_calibrated(
+            self.frames.reshape(-1, self.n_beams),
+            self.headings.reshape(-1),
+            self._table,
+            flat,
+            self.beam_step_rad,
+            self.max_range,
+            out,
+        )
+        return out
+
+    def stored_frames(self, slot: int) -> np.ndarray:
+        """The frames of global slot ``slot`` as stored, decoded to float32 [m] (fps, n_beams)."""
+        return self._table[self.frames[slot % self.n_slots]]
+
+    def sample(self, batch_size: int, gamma: float, n_step: int = 1) -> dict[str, np.ndarray]:
+        """A uniform minibatch of transitions as float32 arrays (keys of ``ssw.rl.ddpg.Batch``)."""
+        return self.transitions(self._sample_slots(batch_size), gamma, n_step)
+
+    def transitions(self, k: np.ndarray, gamma: float, n_step: int = 1) -> dict[str, np.ndarray]:
+        """The transitions of global step slots ``k`` (B,) (see ``sample``)."""
+        if n_step < 1:
+            raise ValueError(f"n_step must be >= 1, got {n_step}")
+        k = np.asarray(k, dtype=np.int64)
+        s = self.n_slots
+        i = k % s
+        start = self.ep_start[i]
+        reward = np.zeros(len(k), dtype=np.float64)
+        alive = np.ones(len(k), dtype=bool)
+        last = k.copy()
+        disc = np.ones(len(k), dtype=np.float64)
+        for j in range(n_step):
+            kj = k + j
+            ij = kj % s
+            if j > 0:
+                alive &= (kj < self.written) & self.is_step[ij] & (self.ep_start[ij] == start)
+            reward += np.where(alive, disc * self.reward[ij], 0.0)
+            last = np.where(alive, kj, last)
+            disc = np.where(alive, disc * gamma, disc)
+            alive &= ~(self.terminated[ij] | self.truncated[ij])
+        il = last % s
+        discount = disc * ~self.terminated[il]
+        return {
+            "scan": self.history(k - 1, start),
+            "goal": self.goal[(k - 1) % s],
+            "action": self.action[i],
+            "reward": reward.astype(np.float32),
+            "next_scan": self.history(last, start),
+            "next_goal": self.goal[il],
+            "discount": discount.astype(np.float32),
+        }
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the buffer (arrays, counters, RNG state) atomically to an .npz file."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        n = min(self.written, self.n_slots)
+        meta = np.array(
+            [
+                self.capacity,
+                self.n_frames,
+                self.n_beams,
+                self.fps,
+                self.written,
+                -1 if self._episode is None else self._episode,
+            ],
+            dtype=np.int64,
+        )
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(
+                    f,
+                    meta=meta,
+                    geometry=np.array([self.fov_rad, self.max_range]),
+                    rng=np.array(repr(self.rng.bit_generator.state)),
+                    **{k: getattr(self, k)[:n] for k in self._ARRAYS},
+                )
+                f.flush()
+                os.fsync(f.fileno())
+            os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes 0600
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+
+    def load(self, path: str | os.PathLike[str]) -> None:
+        """Restore a buffer written by ``save`` into this (same-shaped) buffer."""
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                data = {k: z[k] for k in ("meta", "rng", *self._ARRAYS)}
+        except FileNotFoundError:
+            raise FileNotFoundError(f"replay buffer {path}: no such file") from None
+        except (KeyError, OSError, EOFError, ValueError) as e:
+            msg = str(e).splitlines()[0][:80] if str(e) else ""
+            raise ValueError(f"replay buffer {path}: corrupt ({type(e).__name__}: {msg})") from None
+        cap, nf, nb, fps, written, episode = (int(x) for x in data["meta"])
+        if (cap, nf, nb, fps) != (self.capacity, self.n_frames, self.n_beams, self.fps):
+            raise ValueError(
+                f"replay buffer {path}: shape {(cap, nf, nb, fps)} does not match "
+                f"{(self.capacity, self.n_frames, self.n_beams, self.fps)}"
+            )
+        n = min(written, self.n_slots)
+        for k in self._ARRAYS:
+            getattr(self, k)[:n] = data[k]
+        self.written = written
+        self._episode = None if episode < 0 else episode
+        self._n_steps = int(self.is_step[:n].sum())
+        self.rng.bit_generator.state = ast.literal_eval(str(data["rng"]))
+
+    def end_episode(self) -> None:
+        """Close the open episode without a terminal step (e.g. before a resume): the next
+        event must be ``add_reset``; n-step sums stop at the break."""
+        self._episode = None

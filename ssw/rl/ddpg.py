@@ -1,0 +1,210 @@
+"""DDPG (Lillicrap et al. 2015): actor, critic, their target copies, soft updates.
+
+One ``update(batch)`` is the textbook step:
+
+1. target  y = r + discount * Q'(o', pi'(o'))   (discount = gamma^n * (1 - terminated): a
+   terminated transition does not bootstrap, a truncated one bootstraps from o'; the replay
+   buffer computes it, n-step returns included);
+2. critic  minimise (Q(o, a) - y)^2;
+3. actor   maximise Q(o, pi(o));
+4. targets theta' <- tau theta + (1 - tau) theta'.
+
+One saving (documented, measured in benchmarks/bench_train.py): the actor loss reuses the
+critic's scan-trunk features of o computed in step 2, detached, with the critic head after its
+step 2 update. The textbook recomputes the whole critic after its update; the difference is
+the trunk's one-step-old weights (lr 1e-3) in the actor's gradient, and it saves one trunk
+forward pass per update (~15 % of an update on 2 cores). ``reuse_critic_features = False``
+gives the textbook variant.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from ssw.rl.networks import Actor, Critic, NetConfig, scan_patches
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    """Hyper-parameters of the DDPG update."""
+
+    gamma: float = 0.99
+    """Discount factor per control step (0.05 s)."""
+    tau: float = 0.005
+    """Soft target update rate."""
+    actor_lr: float = 1e-4
+    """Adam learning rate of the actor."""
+    critic_lr: float = 1e-3
+    """Adam learning rate of the critic."""
+    critic_weight_decay: float = 0.0
+    """L2 weight decay on the critic (the DDPG paper used 1e-2; off by default)."""
+    max_grad_norm: float = 0.0
+    """Clip the gradient norm of each network to this value; 0 disables clipping."""
+    reuse_critic_features: bool = True
+    """Actor loss on the critic's detached trunk features of o (see module doc)."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.gamma <= 1.0:
+            raise ValueError(f"DDPGConfig.gamma must be in [0, 1], got {self.gamma}")
+        if not 0.0 < self.tau <= 1.0:
+            raise ValueError(f"DDPGConfig.tau must be in (0, 1], got {self.tau}")
+        if not (self.actor_lr > 0 and self.critic_lr > 0):
+            raise ValueError("DDPGConfig: learning rates must be > 0")
+
+
+@dataclass
+class Batch:
+    """A minibatch of transitions as float32 tensors (B = batch size).
+
+    scan/next_scan: o_m (B, n_frames, n_beams) [m], or its conv patches (B, T', N', kt kb)
+    (``ssw.rl.networks.scan_patches``); goal/next_goal (B, 4); action (B, 2); reward (B,) (n-step discounted sum);
+    discount (B,) = gamma^n (1 - terminated).
+    """
+
+    scan: torch.Tensor
+    goal: torch.Tensor
+    action: torch.Tensor
+    reward: torch.Tensor
+    next_scan: torch.Tensor
+    next_goal: torch.Tensor
+    discount: torch.Tensor
+
+    @classmethod
+    def from_numpy(cls, arrays: dict[str, np.ndarray]) -> Batch:
+        return cls(**{k: torch.from_numpy(arrays[k]) for k in cls.__dataclass_fields__})
+
+
+def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
+    """theta_target <- tau theta_source + (1 - tau) theta_target, in place."""
+    with torch.no_grad():
+        for pt, ps in zip(target.parameters(), source.parameters(), strict=True):
+            pt.lerp_(ps, tau)
+
+
+class DDPG:
+    """Actor-critic pair with target networks and Adam optimisers.
+
+    ``seed`` seeds the weight initialisation only (inside a forked torch RNG, so the global RNG
+    is untouched); the update itself draws no random numbers.
+    """
+
+    def __init__(self, net: NetConfig, cfg: DDPGConfig, seed: int = 0) -> None:
+        self.net_cfg = net
+        self.cfg = cfg
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            self.actor = Actor(net)
+            self.critic = Critic(net)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        # fused: one kernel per optimiser step instead of ~10 per parameter tensor (CPU).
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.actor_lr, fused=True)
+        self.critic_opt = torch.optim.Adam(
+            self.critic.parameters(),
+            lr=cfg.critic_lr,
+            weight_decay=cfg.critic_weight_decay,
+            fused=True,
+        )
+        self._critic_head_params = [
+            p for n, p in self.critic.named_parameters() if not n.startswith("trunk.")
+        ]
+        self.n_updates = 0
+
+    # ------------------------------------------------------------------ acting
+    @torch.no_grad()
+    def act(self, scan_m: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """Deterministic action pi(o) for one observation: scan (n_frames, n_beams), goal (4,)."""
+        s = torch.from_numpy(np.ascontiguousarray(scan_m, dtype=np.float32))[None]
+        g = torch.from_numpy(np.ascontiguousarray(goal, dtype=np.float32))[None]
+        return self.actor(s, g)[0].numpy().astype(np.float64)
+
+    # ------------------------------------------------------------------ learning
+    def _patches(self, scan: torch.Tensor) -> torch.Tensor:
+        return scan if scan.ndim == 4 else scan_patches(scan, self.net_cfg)
+
+    def update(self, b: Batch) -> dict[str, float]:
+        """One DDPG step on minibatch ``b``; returns the losses and the mean Q."""
+        cfg = self.cfg
+        # im2col once per observation batch, shared by the two networks that read it.
+        patches = self._patches(b.scan)
+        with torch.no_grad():
+            next_patches = self._patches(b.next_scan)
+            a_next = self.actor_target.from_patches(next_patches, b.next_goal)
+            q_next = self.critic_target.head(
+                self.critic_target.features(next_patches), b.next_goal, a_next
+            )
+            y = b.reward + b.discount * q_next
+
+        feats = self.critic.features(patches)
+        q = self.critic.head(feats, b.goal, b.action)
+        critic_loss = F.mse_loss(q, y)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        if cfg.max_grad_norm > 0:
+            torch.nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.max_grad_norm)
+        self.critic_opt.step()
+
+        # The actor's gradient flows through the critic head into the action only.
+        for p in self._critic_head_params:
+            p.requires_grad_(False)
+        pi = self.actor.from_patches(patches, b.goal)
+        if cfg.reuse_critic_features:
+            q_pi = self.critic.head(feats.detach(), b.goal, pi)
+        else:
+            with torch.no_grad():
+                feats_new = self.critic.features(patches)
+            q_pi = self.critic.head(feats_new, b.goal, pi)
+        actor_loss = -q_pi.mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        if cfg.max_grad_norm > 0:
+            torch.nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.max_grad_norm)
+        self.actor_opt.step()
+        for p in self._critic_head_params:
+            p.requires_grad_(True)
+
+        soft_update(self.actor_target, self.actor, cfg.tau)
+        soft_update(self.critic_target, self.critic, cfg.tau)
+        self.n_updates += 1
+        return {
+            "critic_loss": float(critic_loss.detach()),
+            "actor_loss": float(actor_loss.detach()),
+            "q_mean": float(q.detach().mean()),
+        }
+
+    # ------------------------------------------------------------------ state
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "actor_target": self.actor_target.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "n_updates": self.n_updates,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        # Copy: torch's Optimizer.load_state_dict keeps the given state tensors, so loading a
+        # live agent's state would make the two agents share their Adam moments.
+        state = copy.deepcopy(state)
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.actor_target.load_state_dict(state["actor_target"])
+        self.critic_target.load_state_dict(state["critic_target"])
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.n_updates = int(state["n_updates"])
+
+    def load_weights(self, actor: dict[str, Any], critic: dict[str, Any]) -> None:
+        """Initialise actor, critic and both targets from weights (the social policy's --init)."""
+        self.actor.load_state_dict(actor)
+        self.critic.load_state_dict(critic)
+        self.actor_target.load_state_dict(actor)
+        self.critic_target.load_state_dict(critic)

@@ -1,0 +1,213 @@
+"""Actor and critic of the paper (Sec. III-B, DESIGN.md §3), sized for a 2-core CPU.
+
+Both networks read the observation in its physical units and normalise inside, so a caller
+(trainer, ``DDPGPolicy``, ``ssw.deploy``) hands over ``scan`` [m] and ``goal`` as the env emits
+them:
+
+- ``scan`` (B, n_frames, n_beams) [m] -> divided by ``range_max_m``;
+- ``goal`` (B, 4) = (distance [m], bearing [rad], v [m/s], omega [rad/s]) -> the 5 features
+  (distance / goal_scale_m, cos bearing, sin bearing, v / v_max, omega / w_max); cos/sin keep the
+  bearing continuous across +-pi.
+
+Scan trunk (the paper: "a large kernel size on the column direction followed by a max-pooling
+layer"; rows are time, columns are beams): one convolution with a small kernel along time and a
+large kernel and stride along the beams, max-pooling, ReLU, a fully connected layer. The
+convolution has a single input channel, so it is computed as im2col (``scan_patches``) + one
+matrix product, which is several times faster on the CPU than ``nn.Conv2d`` for this shape
+(same numbers, tested; the weights are stored as a Conv2d kernel). The goal features
+(and, in the critic, the action) join after the convolution, as in the paper.
+
+The actor outputs a = [a_x, a_y] = action_limit * tanh(.) (the paper's box [-1.5, 1.5]^2). The
+critic Q(o, a) has its own trunk (classic DDPG: actor and critic share nothing).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+
+@dataclass(frozen=True)
+class NetConfig:
+    """Shape of the actor and critic."""
+
+    n_frames: int = 40
+    """Rows of o_m: laser frames in the motion history."""
+    n_beams: int = 216
+    """Columns of o_m: pooled beams per frame."""
+    conv_channels: int = 16
+    """Output channels of the scan convolution."""
+    conv_kernel: tuple[int, int] = (4, 16)
+    """Kernel (time, beams): small along time, large along the beams."""
+    conv_stride: tuple[int, int] = (4, 8)
+    """Stride (time, beams)."""
+    pool: tuple[int, int] = (2, 2)
+    """Max-pooling window = stride (time, beams) after the convolution."""
+    trunk_dim: int = 128
+    """Width of the fully connected layer after the pooled convolution."""
+    hidden_dim: int = 128
+    """Width of the layer after the goal (and action) features join."""
+    range_max_m: float = 10.0
+    """Scan normalisation: o_m / range_max_m is in [0, 1]."""
+    goal_scale_m: float = 10.0
+    """Goal distance normalisation [m]."""
+    v_max: float = 2.0
+    """Speed normalisation [m/s] (the Jackal's limit)."""
+    w_max: float = 4.0
+    """Turn-rate normalisation [rad/s] (the Jackal's limit)."""
+    action_limit: float = 1.5
+    """Actor output bound: a in [-action_limit, action_limit]^2 (the paper's 1.5)."""
+
+    def __post_init__(self) -> None:
+        kt, kb = self.conv_kernel
+        st, sb = self.conv_stride
+        if not (1 <= kt <= self.n_frames and 1 <= kb <= self.n_beams and st >= 1 and sb >= 1):
+            raise ValueError(
+                f"NetConfig: conv_kernel {self.conv_kernel} / conv_stride {self.conv_stride} "
+                f"do not fit o_m of ({self.n_frames}, {self.n_beams})"
+            )
+        pt, pb = self.pool
+        t_out, b_out = self.conv_out_shape()
+        if not (1 <= pt <= t_out and 1 <= pb <= b_out):
+            raise ValueError(
+                f"NetConfig: pool {self.pool} does not fit the conv output {t_out, b_out}"
+            )
+
+    def conv_out_shape(self) -> tuple[int, int]:
+        """(time, beams) of the convolution's output."""
+        (kt, kb), (st, sb) = self.conv_kernel, self.conv_stride
+        return (self.n_frames - kt) // st + 1, (self.n_beams - kb) // sb + 1
+
+    def pooled_features(self) -> int:
+        """Number of features after max-pooling."""
+        t_out, b_out = self.conv_out_shape()
+        return self.conv_channels * (t_out // self.pool[0]) * (b_out // self.pool[1])
+
+
+GOAL_FEATURES = 5
+
+
+def goal_features(goal: torch.Tensor, cfg: NetConfig) -> torch.Tensor:
+    """(B, 4) raw o_g -> (B, 5) normalised features (see module doc)."""
+    d, b, v, w = goal.unbind(-1)
+    return torch.stack(
+        (d / cfg.goal_scale_m, torch.cos(b), torch.sin(b), v / cfg.v_max, w / cfg.w_max), dim=-1
+    )
+
+
+def scan_patches(scan_m: torch.Tensor, cfg: NetConfig) -> torch.Tensor:
+    """The convolution's input patches (im2col) of o_m (B, T, N) [m]: (B, T', N', kt * kb).
+
+    Computed once per observation batch and shared by every trunk that reads it (the DDPG
+    update feeds the same patches of o to the actor and the critic, of o' to both targets).
+    """
+    (kt, kb), (st, sb) = cfg.conv_kernel, cfg.conv_stride
+    p = scan_m.unfold(1, kt, st).unfold(2, kb, sb)  # (B, T', N', kt, kb), a view
+    return p.reshape(*p.shape[:3], kt * kb)  # the one copy
+
+
+class ScanTrunk(nn.Module):
+    """o_m [m] -> conv (im2col + matmul) -> max-pool -> ReLU -> Linear -> ReLU.
+
+    CPU savings that leave the function unchanged: the 1 / range_max_m input scaling is folded
+    into the conv weights; the per-channel bias is added after the max-pool and max-pool and
+    ReLU commute, so both run on the 4x smaller pooled tensor; the conv output is laid out
+    (B, T', N', C), i.e. NCHW in channels-last strides, which max_pool2d reads without a copy,
+    and it is flattened in that (time, beam, channel) order, also without a copy.
+    """
+
+    def __init__(self, cfg: NetConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        kt, kb = cfg.conv_kernel
+        c = cfg.conv_channels
+        # Conv2d(1, c, kernel) layout, initialised like nn.Conv2d (on the normalised scan).
+        self.conv_weight = nn.Parameter(torch.empty(c, 1, kt, kb))
+        self.conv_bias = nn.Parameter(torch.empty(c))
+        nn.init.kaiming_uniform_(self.conv_weight, a=math.sqrt(5))
+        bound = 1.0 / math.sqrt(kt * kb)
+        nn.init.uniform_(self.conv_bias, -bound, bound)
+        self.fc = nn.Linear(cfg.pooled_features(), cfg.trunk_dim)
+
+    def conv(self, patches: torch.Tensor) -> torch.Tensor:
+        """Patches (B, T', N', kt kb) of the scan [m] -> conv output without bias, (B, C, T', N')
+        in channels-last strides = F.conv2d(scan / range_max_m, conv_weight, None, stride)."""
+        b, t_out, n_out, k = patches.shape
+        w = self.conv_weight.reshape(self.conv_weight.shape[0], k) * (1.0 / self.cfg.range_max_m)
+        y = torch.mm(patches.reshape(-1, k), w.t())  # (B T' N', C)
+        return y.reshape(b, t_out, n_out, -1).permute(0, 3, 1, 2)
+
+    def pooled(self, patches: torch.Tensor) -> torch.Tensor:
+        """relu(maxpool(conv2d(scan / range_max_m) + bias)) as (B, T'', N'', C)."""
+        h = F.max_pool2d(self.conv(patches), self.cfg.pool).permute(0, 2, 3, 1)
+        return F.relu(h + self.conv_bias)
+
+    def encode(self, patches: torch.Tensor) -> torch.Tensor:
+        """Trunk features (B, trunk_dim) from ``scan_patches``."""
+        return F.relu(self.fc(self.pooled(patches).flatten(1)))
+
+    def forward(self, scan_m: torch.Tensor) -> torch.Tensor:
+        return self.encode(scan_patches(scan_m, self.cfg))
+
+
+def _init_last(layer: nn.Linear, scale: float = 3e-3) -> None:
+    """DDPG's final-layer init (Lillicrap et al.: U(-3e-3, 3e-3)) so initial outputs are ~0."""
+    nn.init.uniform_(layer.weight, -scale, scale)
+    nn.init.uniform_(layer.bias, -scale, scale)
+
+
+class Actor(nn.Module):
+    """pi(o) = action_limit * tanh(MLP([trunk(o_m), goal features]))."""
+
+    def __init__(self, cfg: NetConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        self.trunk = ScanTrunk(cfg)
+        self.fc = nn.Linear(cfg.trunk_dim + GOAL_FEATURES, cfg.hidden_dim)
+        self.out = nn.Linear(cfg.hidden_dim, 2)
+        _init_last(self.out)
+
+    def forward(self, scan_m: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """a (B, 2) for scan (B, n_frames, n_beams) [m] and goal (B, 4)."""
+        return self.from_patches(scan_patches(scan_m, self.cfg), goal)
+
+    def from_patches(self, patches: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        h = torch.cat((self.trunk.encode(patches), goal_features(goal, self.cfg)), dim=-1)
+        h = F.relu(self.fc(h))
+        return self.cfg.action_limit * torch.tanh(self.out(h))
+
+
+class Critic(nn.Module):
+    """Q(o, a) = MLP([trunk(o_m), goal features, a / action_limit]).
+
+    ``features(patches)`` and ``head(features, goal, action)`` are exposed separately so the
+    DDPG update can reuse the trunk features of o for the actor loss (see ``ssw.rl.ddpg``).
+    """
+
+    def __init__(self, cfg: NetConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        self.trunk = ScanTrunk(cfg)
+        self.fc = nn.Linear(cfg.trunk_dim + GOAL_FEATURES + 2, cfg.hidden_dim)
+        self.out = nn.Linear(cfg.hidden_dim, 1)
+        _init_last(self.out)
+
+    def features(self, patches: torch.Tensor) -> torch.Tensor:
+        """Trunk features from ``scan_patches(scan)``."""
+        return self.trunk.encode(patches)
+
+    def head(self, feats: torch.Tensor, goal: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        h = torch.cat(
+            (feats, goal_features(goal, self.cfg), action * (1.0 / self.cfg.action_limit)), dim=-1
+        )
+        return self.out(F.relu(self.fc(h))).squeeze(-1)
+
+    def forward(
+        self, scan_m: torch.Tensor, goal: torch.Tensor, action: torch.Tensor
+    ) -> torch.Tensor:
+        """Q (B,) for scan (B, n_frames, n_beams) [m], goal (B, 4), action (B, 2)."""
+        return self.head(self.features(scan_patches(scan_m, self.cfg)), goal, action)

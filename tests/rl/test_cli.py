@@ -1,0 +1,57 @@
+"""``ssw train``: argument handling and one-line errors (the training itself: test_trainer)."""
+
+from __future__ import annotations
+
+from ssw.cli import main
+from ssw.commands.train import default_config
+from ssw.rl.config import load_train_config
+
+
+def test_shipped_configs_load():
+    ego = load_train_config(default_config("ego"))
+    assert ego.policy == "ego" and ego.env.reward == "ego" and ego.env.id == "ssw/Train-v0"
+    social = load_train_config(default_config("social"))
+    assert social.policy == "social" and social.env.reward == "social"
+    assert (ego.ddpg.actor_lr, ego.ddpg.critic_lr, ego.batch_size) == (1e-4, 1e-3, 128)
+
+
+def test_social_needs_init(tmp_path, capsys):
+    rc = main(["train", "--policy", "social", "--run-dir", str(tmp_path / "s")])
+    assert rc == 1
+    err = capsys.readouterr().err
+    assert "--init" in err and len(err.strip().splitlines()) == 1
+
+
+def test_bad_override_is_one_line(tmp_path, capsys):
+    rc = main(
+        ["train", "--policy", "ego", "--set", "ddpg.nope=1", "--run-dir", str(tmp_path / "e")]
+    )
+    assert rc == 1
+    err = capsys.readouterr().err.strip()
+    assert "ddpg.nope: unknown key" in err and len(err.splitlines()) == 1
+
+
+def test_resume_without_a_checkpoint_names_the_file(tmp_path, capsys):
+    rc = main(["train", "--policy", "ego", "--resume", "--run-dir", str(tmp_path / "none")])
+    assert rc == 1
+    err = capsys.readouterr().err.strip()
+    assert "checkpoint.pt" in err and "no such file" in err
+
+
+def test_missing_init_checkpoint_names_the_file(tmp_path, capsys):
+    missing = tmp_path / "ego.pt"
+    rc = main(
+        [
+            "train",
+            "--policy",
+            "social",
+            "--init",
+            str(missing),
+            "--run-dir",
+            str(tmp_path / "s"),
+            "--set",
+            'env.id="ssw/Empty-v0"',
+        ]
+    )
+    assert rc == 1
+    assert str(missing) in capsys.readouterr().err

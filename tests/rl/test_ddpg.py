@@ -1,0 +1,132 @@
+"""DDPG update: seeded reproducibility, the bootstrap target, soft updates, noise."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from ssw.rl.ddpg import DDPG, Batch, DDPGConfig, soft_update
+from ssw.rl.networks import NetConfig
+from ssw.rl.noise import ExplorationNoise, NoiseConfig
+
+SMALL = NetConfig(conv_channels=4, trunk_dim=16, hidden_dim=16)
+
+
+def _batch(seed: int, n: int = 8) -> Batch:
+    rng = np.random.default_rng(seed)
+    return Batch.from_numpy(
+        {
+            "scan": rng.uniform(0, 10, (n, 40, 216)).astype(np.float32),
+            "goal": rng.uniform(-3, 3, (n, 4)).astype(np.float32),
+            "action": rng.uniform(-1.5, 1.5, (n, 2)).astype(np.float32),
+            "reward": rng.normal(size=n).astype(np.float32),
+            "next_scan": rng.uniform(0, 10, (n, 40, 216)).astype(np.float32),
+            "next_goal": rng.uniform(-3, 3, (n, 4)).astype(np.float32),
+            "discount": rng.choice([0.0, 0.99], n).astype(np.float32),
+        }
+    )
+
+
+def _params(m: torch.nn.Module) -> list[torch.Tensor]:
+    return [p.detach().clone() for p in m.parameters()]
+
+
+def test_two_seeded_runs_give_identical_first_updates():
+    runs = []
+    for _ in range(2):
+        agent = DDPG(SMALL, DDPGConfig(), seed=3)
+        out = [agent.update(_batch(0)), agent.update(_batch(1))]
+        runs.append(
+            (out, _params(agent.actor), _params(agent.critic), _params(agent.critic_target))
+        )
+    (o1, a1, c1, t1), (o2, a2, c2, t2) = runs
+    assert o1 == o2
+    for x, y in zip(a1 + c1 + t1, a2 + c2 + t2, strict=True):
+        assert torch.equal(x, y)
+    other = DDPG(SMALL, DDPGConfig(), seed=4)
+    assert not torch.equal(_params(other.actor)[0], a1[0])
+
+
+def test_seed_does_not_touch_the_global_rng():
+    torch.manual_seed(123)
+    expected = torch.rand(3)
+    torch.manual_seed(123)
+    DDPG(SMALL, DDPGConfig(), seed=0)
+    assert torch.equal(torch.rand(3), expected)
+
+
+def test_critic_regresses_on_r_plus_discount_times_target_q():
+    """With lr tiny the critic loss equals mean((Q - y)^2) for y from the target networks, and
+    discount 0 (terminated) removes the bootstrap."""
+    agent = DDPG(SMALL, DDPGConfig(critic_lr=1e-12, actor_lr=1e-12), seed=0)
+    b = _batch(2)
+    with torch.no_grad():
+        q_next = agent.critic_target(
+            b.next_scan, b.next_goal, agent.actor_target(b.next_scan, b.next_goal)
+        )
+        y = b.reward + b.discount * q_next
+        q = agent.critic(b.scan, b.goal, b.action)
+        expected = float(((q - y) ** 2).mean())
+        expected_actor = float(-agent.critic(b.scan, b.goal, agent.actor(b.scan, b.goal)).mean())
+    out = agent.update(b)
+    assert out["critic_loss"] == pytest.approx(expected, rel=1e-5)
+    assert out["actor_loss"] == pytest.approx(expected_actor, rel=1e-4, abs=1e-7)
+    assert b.discount.min() == 0.0  # the batch holds terminated transitions
+
+
+def test_update_changes_only_what_it_should():
+    agent = DDPG(SMALL, DDPGConfig(tau=0.5), seed=0)
+    t0 = _params(agent.actor_target)
+    a0 = _params(agent.actor)
+    agent.update(_batch(3))
+    a1 = _params(agent.actor)
+    t1 = _params(agent.actor_target)
+    # target <- 0.5 new + 0.5 old target (old target == old online weights at init)
+    for old_t, new_a, new_t in zip(t0, a1, t1, strict=True):
+        torch.testing.assert_close(new_t, 0.5 * new_a + 0.5 * old_t)
+    assert any(not torch.equal(x, y) for x, y in zip(a0, a1, strict=True))
+    assert all(p.requires_grad for p in agent.critic.parameters())
+
+
+def test_soft_update_formula():
+    a, b = torch.nn.Linear(2, 2), torch.nn.Linear(2, 2)
+    wa, wb = a.weight.detach().clone(), b.weight.detach().clone()
+    soft_update(a, b, 0.25)
+    torch.testing.assert_close(a.weight.detach(), 0.75 * wa + 0.25 * wb)
+
+
+def test_textbook_variant_runs_and_differs_only_slightly():
+    b = _batch(5, n=16)
+    x = DDPG(SMALL, DDPGConfig(reuse_critic_features=True), seed=0)
+    y = DDPG(SMALL, DDPGConfig(reuse_critic_features=False), seed=0)
+    ox, oy = x.update(b), y.update(b)
+    assert ox["critic_loss"] == oy["critic_loss"]  # the critic step is the same
+    assert ox["actor_loss"] == pytest.approx(oy["actor_loss"], rel=0.2, abs=1e-3)
+
+
+def test_state_dict_round_trip():
+    a = DDPG(SMALL, DDPGConfig(), seed=0)
+    a.update(_batch(6))
+    b = DDPG(SMALL, DDPGConfig(), seed=9)
+    b.load_state_dict(a.state_dict())
+    assert a.update(_batch(7)) == b.update(_batch(7))
+    assert a.n_updates == b.n_updates == 2
+
+
+def test_noise_decay_and_reproducibility():
+    cfg = NoiseConfig(kind="gaussian", sigma_start=0.5, sigma_end=0.1, decay_steps=100)
+    n = ExplorationNoise(cfg, seed=1)
+    assert n.sigma(0) == 0.5 and n.sigma(50) == pytest.approx(0.3) and n.sigma(1000) == 0.1
+    m = ExplorationNoise(cfg, seed=1)
+    m.load_state_dict(n.state_dict())
+    assert np.array_equal(n.sample(10), m.sample(10))
+    ou = ExplorationNoise(
+        NoiseConfig(kind="ou", sigma_start=0.2, sigma_end=0.2, ou_theta=0.5), seed=0
+    )
+    rng = np.random.default_rng(0)
+    x1 = 0.2 * rng.standard_normal(2)
+    x2 = x1 - 0.5 * x1 + 0.2 * rng.standard_normal(2)
+    assert np.allclose(ou.sample(0), x1) and np.allclose(ou.sample(1), x2)
+    ou.reset()
+    assert np.array_equal(ou.x, np.zeros(2))

@@ -1,0 +1,140 @@
+"""Training loop: resume after a kill continues exactly; config loading; run directory files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from ssw.config import ConfigError
+from ssw.policies.ddpg import DDPGPolicy
+from ssw.rl.checkpoint import load_checkpoint
+from ssw.rl.config import load_train_config
+from ssw.rl.model_card import export_policy
+from ssw.rl.trainer import train
+
+TINY = [
+    'env.id="ssw/Empty-v0"',
+    "env.generator_cfg={time_limit_s=1.5}",  # 30-step episodes
+    "net.conv_channels=4",
+    "net.trunk_dim=16",
+    "net.hidden_dim=16",
+    "total_steps=240",
+    "warmup_steps=60",
+    "min_buffer=32",
+    "batch_size=16",
+    "buffer_size=2000",
+    "checkpoint_every=100",
+    "eval.every_steps=100",
+    "eval.episodes=2",
+    "log_every=50",
+    "num_threads=1",
+    "n_step=2",
+]
+
+
+def _weights(ckpt: dict) -> list[torch.Tensor]:
+    d = ckpt["ddpg"]
+    return [t for k in ("actor", "critic", "actor_target", "critic_target") for t in d[k].values()]
+
+
+def _adam(ckpt: dict) -> list[torch.Tensor]:
+    out = []
+    for k in ("actor_opt", "critic_opt"):
+        for st in ckpt["ddpg"][k]["state"].values():
+            out += [st["step"], st["exp_avg"], st["exp_avg_sq"]]
+    return out
+
+
+def test_resume_after_a_kill_continues_exactly(tmp_path):
+    cfg = load_train_config(None, TINY)
+    train(cfg, tmp_path / "a", progress=False)
+    train(cfg, tmp_path / "b", progress=False, stop_at=170)  # "killed" at step 170
+    mid = load_checkpoint(tmp_path / "b" / "checkpoint.pt", kind="train")
+    assert 100 <= mid["counters"]["step"] < 170  # last checkpoint: first episode end >= 100
+    assert mid["counters"]["updates"] > 0
+    n_adam = mid["ddpg"]["critic_opt"]["state"][0]["step"]
+    assert float(n_adam) == mid["counters"]["updates"]  # the optimiser state is in it
+    train(cfg, tmp_path / "b", resume=True, progress=False)
+    a = load_checkpoint(tmp_path / "a" / "checkpoint.pt", kind="train")
+    b = load_checkpoint(tmp_path / "b" / "checkpoint.pt", kind="train")
+    assert a["counters"]["step"] == b["counters"]["step"] == 240
+    assert a["counters"]["updates"] == b["counters"]["updates"]
+    assert a["counters"]["episodes"] == b["counters"]["episodes"]
+    for x, y in zip(_weights(a) + _adam(a), _weights(b) + _adam(b), strict=True):
+        assert torch.equal(x, y)
+    assert a["history"]["eval"] == b["history"]["eval"]
+    # a complete run resumes to a no-op
+    train(cfg, tmp_path / "b", resume=True, progress=False)
+    assert load_checkpoint(tmp_path / "b" / "checkpoint.pt")["counters"] == b["counters"]
+
+
+def test_run_directory_and_export(tmp_path):
+    cfg = load_train_config(None, [*TINY, "total_steps=130", "save_buffer=false"])
+    run = tmp_path / "run"
+    train(cfg, run, progress=False)
+    for name in (
+        "config.json",
+        "checkpoint.pt",
+        "policy_last.pt",
+        "policy_best.pt",
+        "progress.json",
+    ):
+        assert (run / name).is_file(), name
+    assert not (run / "replay.npz").exists()
+    assert list((run / "tb").iterdir())
+    resolved = json.loads((run / "config.json").read_text())
+    assert resolved["total_steps"] == 130 and resolved["env"]["id"] == "ssw/Empty-v0"
+    progress = json.loads((run / "progress.json").read_text())
+    assert progress["counters"]["step"] == 130 and progress["eval"]
+    out = tmp_path / "assets" / "ego"
+    export_policy(run, out, "last")
+    card = json.loads((out / "model_card.json").read_text())
+    assert card["checkpoint_env_steps"] == 130 and card["config"]["total_steps"] == 130
+    assert card["git_commit"] and (out / "learning_curve.png").stat().st_size > 1000
+    pol = DDPGPolicy.load(out / "policy.pt")
+    obs = {
+        "scan": np.full((40, 216), 5.0, np.float32),
+        "goal": np.array([3, 0.5, 0, 0], np.float32),
+    }
+    assert pol.act(obs).shape == (2,)
+    with pytest.raises(ValueError, match="use --resume"):
+        train(cfg, run, progress=False)
+
+
+def test_init_from_a_checkpoint(tmp_path):
+    cfg = load_train_config(None, [*TINY, "total_steps=70", "eval.every_steps=0"])
+    train(cfg, tmp_path / "ego", progress=False)
+    ego = load_checkpoint(tmp_path / "ego" / "policy_last.pt")
+    social = load_train_config(
+        None,
+        [
+            *TINY,
+            "total_steps=1",
+            "eval.every_steps=0",
+            'env.reward="social"',
+            'policy="social"',
+            f'init="{tmp_path / "ego" / "policy_last.pt"}"',
+        ],
+    )
+    train(social, tmp_path / "social", progress=False)  # 1 step: no update yet
+    s = load_checkpoint(tmp_path / "social" / "policy_last.pt")
+    for k in ego["actor"]:
+        assert torch.equal(ego["actor"][k], s["actor"][k])
+
+
+def test_config_overrides_and_errors(tmp_path):
+    cfg = load_train_config(
+        None, ["ddpg.actor_lr=3e-4", "net.conv_kernel=[4, 16]", 'noise.kind="ou"']
+    )
+    assert cfg.ddpg.actor_lr == 3e-4 and cfg.net.conv_kernel == (4, 16) and cfg.noise.kind == "ou"
+    with pytest.raises(ConfigError, match="ddpg.acter_lr: unknown key"):
+        load_train_config(None, ["ddpg.acter_lr=1"])
+    bad = tmp_path / "bad.toml"
+    bad.write_text("total_step = 5\n")
+    with pytest.raises(ConfigError, match="bad.toml: total_step: unknown key"):
+        load_train_config(bad)
+    with pytest.raises(ConfigError, match="batch_size"):
+        load_train_config(None, ["batch_size=0"])
