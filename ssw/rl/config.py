@@ -32,6 +32,20 @@ class EnvConfig:
     """ego: R_e + R_g; social: R_e + R_s + R_g."""
     generator_cfg: dict[str, Any] = field(default_factory=dict)
     """Fields of the scenario generator's config that differ from its defaults."""
+    perturb: str = ""
+    """Domain randomisation of the training env (``ssw.envs.perturb``): a preset name
+    ("train_dr", "real", ...) or "key=value,..." text with "key=lo:hi" ranges drawn per
+    episode; empty: none. Only the training env is perturbed: the periodic evaluation stays on
+    the unperturbed validation envs, so runs with and without it compare on the same scale."""
+
+    def __post_init__(self) -> None:
+        if self.perturb:
+            from ssw.envs.perturb import parse_perturb
+
+            try:
+                parse_perturb(self.perturb)
+            except ValueError as e:
+                raise ValueError(f"env.perturb: {e}") from None
 
 
 @dataclass(frozen=True)

@@ -78,6 +78,8 @@ def make_env(cfg: TrainConfig, split: str, env_id: str | None = None) -> Any:
     eid = env_id or cfg.env.id
     if cfg.env.generator_cfg and eid == cfg.env.id:
         kwargs["generator_cfg"] = dict(cfg.env.generator_cfg)
+    if cfg.env.perturb and split == "train":  # domain randomisation: the training env only
+        kwargs["perturb"] = cfg.env.perturb
     return gym.make(eid, **kwargs)
 
 
@@ -138,8 +140,14 @@ def train(
     if resume:
         resumed = load_checkpoint(ckpt_path, kind="train")
         saved = train_config_from_dict(resumed["config"], str(ckpt_path))
-        # The run's config is the checkpoint's; only the length may be extended.
-        cfg = dataclasses.replace(saved, total_steps=cfg.total_steps, max_wall_s=cfg.max_wall_s)
+        # The run's config is the checkpoint's; only the length may be extended, and the
+        # learner's thread count follows the machine it resumes on (a hardware setting).
+        cfg = dataclasses.replace(
+            saved,
+            total_steps=cfg.total_steps,
+            max_wall_s=cfg.max_wall_s,
+            num_threads=cfg.num_threads,
+        )
         if resumed.get("complete") and resumed["counters"]["step"] >= cfg.total_steps:
             log.info("%s: the run is complete (%d steps)", run_dir, resumed["counters"]["step"])
             return {**resumed["history"], "counters": resumed["counters"]}

@@ -138,3 +138,45 @@ def test_config_overrides_and_errors(tmp_path):
         load_train_config(bad)
     with pytest.raises(ConfigError, match="batch_size"):
         load_train_config(None, ["batch_size=0"])
+
+
+def test_domain_randomisation_reaches_the_training_env_only(tmp_path):
+    from ssw.envs.perturb import parse_perturb
+    from ssw.rl.trainer import make_env
+
+    cfg = load_train_config(None, [*TINY, 'env.perturb="train_dr"'])
+    train_env = make_env(cfg, "train")
+    val_env = make_env(cfg, "val")
+    want = parse_perturb("train_dr")
+    assert want.randomised and train_env.unwrapped.perturb == want
+    assert not val_env.unwrapped.perturb.active  # evaluation stays unperturbed
+    # the perturbation changes what the robot sees: same seed, different first scan
+    mapless = [*TINY, 'env.id="ssw/Mapless-v0"', "env.generator_cfg={}"]
+    plain = make_env(load_train_config(None, mapless), "train")
+    biased = [*mapless, 'env.perturb="range_bias_m=0.2"']
+    noisy = make_env(load_train_config(None, biased), "train")
+    a, _ = plain.reset(seed=3)
+    b, _ = noisy.reset(seed=3)
+    hit = a["scan"][-1] < 9.5  # beams with a return
+    assert hit.any()
+    np.testing.assert_allclose(b["scan"][-1][hit] - a["scan"][-1][hit], 0.2, atol=0.05)
+    # a run trains with it and records it in its resolved config
+    run = tmp_path / "dr"
+    train(
+        load_train_config(None, [*TINY, "total_steps=80", 'env.perturb="train_dr"']),
+        run,
+        progress=False,
+    )
+    assert json.loads((run / "config.json").read_text())["env"]["perturb"] == "train_dr"
+    with pytest.raises(ConfigError, match="env.perturb: unknown perturbation preset 'nosuch'"):
+        load_train_config(None, [*TINY, 'env.perturb="nosuch"'])
+
+
+def test_resume_may_change_the_thread_count_only(tmp_path):
+    cfg = load_train_config(None, TINY)
+    train(cfg, tmp_path / "r", progress=False, stop_at=170)
+    more = load_train_config(None, [*TINY, "total_steps=150", "num_threads=2", "batch_size=8"])
+    train(more, tmp_path / "r", resume=True, progress=False)
+    done = json.loads((tmp_path / "r" / "config.json").read_text())
+    assert done["num_threads"] == 2 and done["total_steps"] == 150
+    assert done["batch_size"] == 16  # everything else is the run's own config
