@@ -34,8 +34,16 @@ from trimesh import transformations as tf
 from ssw.bullet.errors import BulletWorldError
 from ssw.robot import RobotModel
 
-#: Collision filter groups (bit masks) of the 3D world's bodies.
-GROUP_ROBOT, GROUP_STATIC, GROUP_PEDESTRIAN, GROUP_FLOOR = 1, 2, 4, 8
+#: Collision filter groups (bit masks) of the 3D world's bodies. Bit 0 (GROUP_RAY) is no body's
+#: group: it is the group PyBullet's ray callbacks carry (Bullet's DefaultFilter), and Bullet
+#: skips a body before its narrow phase when the body's *mask* lacks the ray's group
+#: (ClosestRayResultCallback::needsCollision). So only bodies whose mask includes GROUP_RAY
+#: (static obstacles, pedestrians) are ever ray-tested: the robot's own links and the floor are
+#: culled in the broadphase, for free. (rayTestBatch's collisionFilterMask is applied only
+#: after the narrow phase: it filters results, it saves no work.)
+GROUP_RAY, GROUP_ROBOT, GROUP_STATIC, GROUP_PEDESTRIAN, GROUP_FLOOR = 1, 2, 4, 8, 16
+#: Collision mask of the robot's links: everything but the rays.
+ROBOT_MASK = 0xFFFF & ~GROUP_RAY
 #: Samples per rim when a cylinder's footprint is measured (as dense as ssw.robot's or denser).
 _RIM_SAMPLES = 1024
 #: Bullet grows a moving body's broadphase box by its contact threshold (0.02 m).
@@ -420,7 +428,7 @@ class JackalBody:
         self.wheel_left = np.array([w.left for w in facts.wheels])
         for j in range(-1, n):
             pb.setCollisionFilterGroupMask(
-                self.body, j, GROUP_ROBOT, 0xFFFF, physicsClientId=client
+                self.body, j, GROUP_ROBOT, ROBOT_MASK, physicsClientId=client
             )
         for j in self.wheel_joints:
             pb.changeDynamics(self.body, j, lateralFriction=wheel_friction, physicsClientId=client)

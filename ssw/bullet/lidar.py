@@ -8,18 +8,22 @@ PyBullet's own local-frame option (``parentObjectUniqueId``) costs 0.37 ms more 
 The robot never sees itself: each ray starts ``start_m`` out from the focal point, outside
 the broadphase boxes of the robot's shapes that the laser plane cuts (the Jackal: its laser
 mount box, 0.06 m square, grown by Bullet's 0.02 m pad: 0.071 m; start 0.076 m), and rays test
-only the collision groups of static obstacles and pedestrians (``collisionFilterMask``), which
-skips the floor and the robot. Starting outside matters for speed: PyBullet applies the mask
-only after the narrow phase, so every ray that starts inside a robot box pays a GJK test
-against it (0.5 ms per scan when all 1081 did). Nothing can lie closer than ``start_m``
-(< range_min) to the focal point without overlapping the robot first (the chassis front is
-0.09 m ahead of it). A beam that hits nothing reads exactly ``range_max``. The exact ranges
+only the collision groups of static obstacles and pedestrians, which skips the floor and the
+robot. Two mechanisms do that: rayTestBatch's ``collisionFilterMask`` (applied only after the
+narrow phase: it filters results, saves no work), and, the one that saves the work, the
+bodies' own masks: only static obstacles and pedestrians carry ``GROUP_RAY`` in their mask, so
+Bullet culls the robot's links and the floor before any narrow-phase test
+(``ssw.bullet.jackal.GROUP_RAY``). Starting outside the robot's boxes mattered before that
+(every ray starting inside one paid a GJK test against it: 0.5 ms per scan when all did).
+Nothing can lie closer than ``start_m`` (< range_min) to the focal point without overlapping
+the robot first (the chassis front is 0.09 m ahead of it). A beam that hits nothing reads exactly ``range_max``. The exact ranges
 then go through the 2D laser's noise model (``ssw.sim2d.laser.apply_noise``), so both worlds
 share one noise model.
 """
 
 from __future__ import annotations
 
+import gc
 from operator import itemgetter
 
 import numpy as np
@@ -75,14 +79,24 @@ class Hokuyo:
         self._from += o
         np.matmul(self._far, base_R.T, out=self._to)
         self._to += o
-        hits = pb.rayTestBatch(
-            self._from,
-            self._to,
-            numThreads=self.threads,
-            collisionFilterMask=RAY_MASK,
-            physicsClientId=self.client,
-        )
-        # A miss reports hit fraction 1.0 exactly: it reads range_max without a test.
-        frac = np.fromiter(map(_FRACTION, hits), dtype=np.float64, count=len(hits))
+        # The batch comes back as n_beams tuples of tuples (~13k short-lived objects); with the
+        # cyclic GC on, they trigger collections that scan every live object in the process.
+        # Nothing here makes a cycle, so the GC is paused for the call.
+        gc_on = gc.isenabled()
+        gc.disable()
+        try:
+            hits = pb.rayTestBatch(
+                self._from,
+                self._to,
+                numThreads=self.threads,
+                collisionFilterMask=RAY_MASK,
+                physicsClientId=self.client,
+            )
+            # A miss reports hit fraction 1.0 exactly: it reads range_max without a test.
+            frac = np.fromiter(map(_FRACTION, hits), dtype=np.float64, count=len(hits))
+            del hits
+        finally:
+            if gc_on:
+                gc.enable()
         np.multiply(frac, self._range - self.start_m, out=out)
         out += self.start_m

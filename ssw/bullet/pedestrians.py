@@ -27,7 +27,7 @@ import numpy as np
 import pybullet as pb
 import trimesh
 
-from ssw.bullet.jackal import GROUP_PEDESTRIAN, GROUP_ROBOT
+from ssw.bullet.jackal import GROUP_PEDESTRIAN, GROUP_RAY, GROUP_ROBOT
 from ssw.bullet.meshes import dome, ellipse_outline, merge, mesh_shape, prism
 from ssw.geometry.raycast import (
     BOX_HALF_ACROSS,
@@ -125,7 +125,7 @@ class PedestrianBodies:
                 physicsClientId=client,
             )
             pb.setCollisionFilterGroupMask(
-                b, -1, GROUP_PEDESTRIAN, GROUP_ROBOT, physicsClientId=client
+                b, -1, GROUP_PEDESTRIAN, GROUP_ROBOT | GROUP_RAY, physicsClientId=client
             )
             self.bodies.append(b)
         self.ids = frozenset(self.bodies)

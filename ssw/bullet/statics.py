@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import pybullet as pb
 import trimesh
 
-from ssw.bullet.jackal import GROUP_ROBOT, GROUP_STATIC
+from ssw.bullet.jackal import GROUP_RAY, GROUP_ROBOT, GROUP_STATIC
 from ssw.bullet.meshes import circle_outline, merge, mesh_shape, prism
 from ssw.geometry.shapes import obstacle_outline
 from ssw.scene import Circle, Obstacle
@@ -88,5 +88,7 @@ def build_static_body(
         baseVisualShapeIndex=visual,
         physicsClientId=client,
     )
-    pb.setCollisionFilterGroupMask(body, -1, GROUP_STATIC, GROUP_ROBOT, physicsClientId=client)
+    pb.setCollisionFilterGroupMask(
+        body, -1, GROUP_STATIC, GROUP_ROBOT | GROUP_RAY, physicsClientId=client
+    )
     return StaticBody(obstacles, body, (shape,), len(mesh.faces))

@@ -99,6 +99,11 @@ class TrainConfig:
     """Env steps between update rounds."""
     updates_per_round: int = 1
     """Updates per round: the update-to-data ratio is updates_per_round / update_every."""
+    actor_warmup_updates: int = 0
+    """Updates at the start that train only the critic, the actor held fixed. For a run
+    initialised from another policy (the social policy from ego): its critic first learns the
+    new reward and the fresh replay data, and only then steers the actor, instead of pulling an
+    already good actor around with a critic that is still adapting."""
     num_threads: int = 2
     """torch.set_num_threads for the learner."""
     checkpoint_every: int = 10_000
@@ -115,7 +120,13 @@ class TrainConfig:
         for name in ("total_steps", "buffer_size", "batch_size", "n_step", "update_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
-        for name in ("warmup_steps", "min_buffer", "updates_per_round", "checkpoint_every"):
+        for name in (
+            "warmup_steps",
+            "min_buffer",
+            "updates_per_round",
+            "checkpoint_every",
+            "actor_warmup_updates",
+        ):
             if getattr(self, name) < 0:
                 raise ValueError(f"TrainConfig.{name} must be >= 0, got {getattr(self, name)}")
         if self.num_threads < 1:

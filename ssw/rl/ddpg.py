@@ -128,8 +128,10 @@ class DDPG:
     def _patches(self, scan: torch.Tensor) -> torch.Tensor:
         return scan if scan.ndim == 4 else scan_patches(scan, self.net_cfg)
 
-    def update(self, b: Batch) -> dict[str, float]:
-        """One DDPG step on minibatch ``b``; returns the losses and the mean Q."""
+    def update(self, b: Batch, update_actor: bool = True) -> dict[str, float]:
+        """One DDPG step on minibatch ``b``; returns the losses and the mean Q. With
+        ``update_actor`` False only the critic (and its target) learn: the actor, its target
+        and its optimiser stay as they are (the actor loss is still reported)."""
         cfg = self.cfg
         # im2col once per observation batch, shared by the two networks that read it.
         patches = self._patches(b.scan)
@@ -161,15 +163,17 @@ class DDPG:
                 feats_new = self.critic.features(patches)
             q_pi = self.critic.head(feats_new, b.goal, pi)
         actor_loss = -q_pi.mean()
-        self.actor_opt.zero_grad(set_to_none=True)
-        actor_loss.backward()
-        if cfg.max_grad_norm > 0:
-            torch.nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.max_grad_norm)
-        self.actor_opt.step()
+        if update_actor:
+            self.actor_opt.zero_grad(set_to_none=True)
+            actor_loss.backward()
+            if cfg.max_grad_norm > 0:
+                torch.nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.max_grad_norm)
+            self.actor_opt.step()
         for p in self._critic_head_params:
             p.requires_grad_(True)
 
-        soft_update(self.actor_target, self.actor, cfg.tau)
+        if update_actor:
+            soft_update(self.actor_target, self.actor, cfg.tau)
         soft_update(self.critic_target, self.critic, cfg.tau)
         self.n_updates += 1
         return {

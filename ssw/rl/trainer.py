@@ -353,7 +353,10 @@ def train(
             ):
                 for _ in range(cfg.updates_per_round):
                     batch = buffer.sample(cfg.batch_size, cfg.ddpg.gamma, cfg.n_step)
-                    out = agent.update(Batch.from_numpy(batch))
+                    out = agent.update(
+                        Batch.from_numpy(batch),
+                        update_actor=c.updates >= cfg.actor_warmup_updates,
+                    )
                     c.updates += 1
                     for k, v in out.items():
                         losses[k].append(v)

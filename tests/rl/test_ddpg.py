@@ -89,6 +89,19 @@ def test_update_changes_only_what_it_should():
     assert all(p.requires_grad for p in agent.critic.parameters())
 
 
+def test_critic_only_update_holds_the_actor():
+    agent = DDPG(SMALL, DDPGConfig(), seed=0)
+    a0, t0, c0 = _params(agent.actor), _params(agent.actor_target), _params(agent.critic)
+    out = agent.update(_batch(4), update_actor=False)
+    assert all(torch.equal(x, y) for x, y in zip(a0, _params(agent.actor), strict=True))
+    assert all(torch.equal(x, y) for x, y in zip(t0, _params(agent.actor_target), strict=True))
+    assert not agent.actor_opt.state  # the actor's Adam has taken no step
+    assert any(not torch.equal(x, y) for x, y in zip(c0, _params(agent.critic), strict=True))
+    assert np.isfinite(out["actor_loss"]) and out["critic_loss"] > 0
+    agent.update(_batch(5))  # the next full update moves the actor
+    assert any(not torch.equal(x, y) for x, y in zip(a0, _params(agent.actor), strict=True))
+
+
 def test_soft_update_formula():
     a, b = torch.nn.Linear(2, 2), torch.nn.Linear(2, 2)
     wa, wb = a.weight.detach().clone(), b.weight.detach().clone()

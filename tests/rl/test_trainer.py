@@ -180,3 +180,24 @@ def test_resume_may_change_the_thread_count_only(tmp_path):
     done = json.loads((tmp_path / "r" / "config.json").read_text())
     assert done["num_threads"] == 2 and done["total_steps"] == 150
     assert done["batch_size"] == 16  # everything else is the run's own config
+
+
+def test_actor_warmup_trains_the_critic_first(tmp_path):
+    cfg = load_train_config(None, [*TINY, "total_steps=100", "eval.every_steps=0"])
+    train(cfg, tmp_path / "ego", progress=False)
+    init = tmp_path / "ego" / "policy_last.pt"
+    ego = load_checkpoint(init)
+    held = [*TINY, "total_steps=100", "eval.every_steps=0", f'init="{init}"']
+    train(
+        load_train_config(None, [*held, "actor_warmup_updates=1000"]),
+        tmp_path / "a",
+        progress=False,
+    )
+    a = load_checkpoint(tmp_path / "a" / "policy_last.pt")
+    assert a["meta"]["updates"] > 0
+    for k in ego["actor"]:  # every update so far was critic-only
+        assert torch.equal(ego["actor"][k], a["actor"][k])
+    assert any(not torch.equal(ego["critic"][k], a["critic"][k]) for k in ego["critic"])
+    train(load_train_config(None, held), tmp_path / "b", progress=False)
+    b = load_checkpoint(tmp_path / "b" / "policy_last.pt")
+    assert any(not torch.equal(ego["actor"][k], b["actor"][k]) for k in ego["actor"])
