@@ -103,8 +103,15 @@ def _end(proc: subprocess.Popen) -> None:
         proc.wait(timeout=5)
 
 
-@pytest.mark.skipif(_ros_missing() is not None, reason=str(_ros_missing()))
+# .ci/run sets SSW_REQUIRE_ROS=1 once its apt-get install of ROS succeeded: there a missing
+# piece of ROS is a failure, not a skip, so a green CI means this test ran.
+_REQUIRE_ROS = os.environ.get("SSW_REQUIRE_ROS") == "1"
+
+
+@pytest.mark.skipif(not _REQUIRE_ROS and _ros_missing() is not None, reason=str(_ros_missing()))
 def test_node_publishes_twist_from_scan_odometry_and_goal(tmp_path):
+    missing = _ros_missing()
+    assert missing is None, f"SSW_REQUIRE_ROS=1 but {missing}"
     port = _free_port()
     uri = f"http://127.0.0.1:{port}"
     env = dict(os.environ)
