@@ -8,7 +8,9 @@ Behaviour (all deterministic; every random choice lives in the Scene):
   heads for the next; after the last it starts over (``loop``) or stands still for good.
 - Stop-and-go: during a pause (``PedestrianSpec.pauses``, scene time) it stands still.
 - Walk-ins: before ``enter_time_s`` it is inactive: at its start, velocity 0, invisible to the
-  others; ``active`` turns true at ``enter_time_s``.
+  others; ``active`` turns true at ``enter_time_s``, or, if an active pedestrian then overlaps
+  its start, at the end of the first step after which none does (it never appears inside
+  another pedestrian; RVO2 has no walk-ins, so this is ours).
 - A standing pedestrian (paused, finished, or zero preferred speed) is frozen: velocity exactly
   0, position unchanged. It does not react, so the others take full responsibility for
   avoiding it (line at ``v + u`` instead of RVO2's reciprocal ``v + u/2``).
@@ -186,6 +188,7 @@ class Crowd:
         if np.any(~np.isfinite(agent_f)) or np.any(agent_f < 0):
             raise ValueError("pedestrian speeds and enter times must be finite and >= 0")
         self._agent_f = agent_f
+        self._enter0 = agent_f[:, K.ENTER_TIME].copy()  # crowd_step delays blocked walk-ins
 
         agent_i = np.zeros((n, 8), dtype=np.int64)
         wp_rows: list[Sequence[float]] = []
@@ -264,6 +267,7 @@ class Crowd:
         self.positions[:] = self._starts
         self.velocities[:] = 0.0
         self._agent_i[:] = self._agent_i0
+        self._agent_f[:, K.ENTER_TIME] = self._enter0
         self._order[:] = np.arange(self.n)
         self.active[:] = self._agent_f[:, K.ENTER_TIME] <= K.TIME_EPS
 

@@ -873,7 +873,23 @@ def crowd_step(
     t_new = t + dt
     sim[SIM_T] = t_new
     for i in range(n):
-        active[i] = t_new >= agent_f[i, ENTER_TIME] - TIME_EPS
+        if active[i] or t_new < agent_f[i, ENTER_TIME] - TIME_EPS:
+            continue
+        # A walk-in enters only onto a free start: while an active pedestrian overlaps its
+        # disc there (one that detoured over it), it waits a step (its enter time moves on).
+        blocked = False
+        for j in range(n):
+            if j != i and active[j]:
+                dx = positions[j, 0] - positions[i, 0]
+                dy = positions[j, 1] - positions[i, 1]
+                rr = radii[i] + radii[j]
+                if dx * dx + dy * dy < rr * rr:
+                    blocked = True
+                    break
+        if blocked:
+            agent_f[i, ENTER_TIME] = t_new + dt
+        else:
+            active[i] = True
 
 
 def order_offset(max_neighbors: int, n_vertices: int, n_discs: int) -> int:

@@ -162,6 +162,28 @@ def test_walk_in_is_absent_before_its_time():
     assert crowd.positions[1, 1] > 0.0
 
 
+def test_walk_in_waits_while_its_start_is_occupied():
+    # A stands on B's start until t = 3 s (a pause), then walks off; B is due at t = 1 s.
+    a = PedestrianSpec(
+        start=(0.2, 0.0), waypoints=((4.0, 0.0),), pref_speed=1.0, pauses=((0.0, 3.0),)
+    )
+    b = PedestrianSpec(start=(0.0, 0.0), waypoints=((-3.0, 0.0),), enter_time_s=1.0)
+    crowd = Crowd(_scene([a, b]))
+    entered = None
+    while crowd.t < 6.0 - 1e-9:
+        crowd.step(DT)
+        if crowd.active[1]:
+            entered = crowd.t if entered is None else entered
+            gap = np.linalg.norm(crowd.positions[0] - crowd.positions[1])
+            assert gap >= crowd.radii.sum() - 1e-9  # never appears inside A
+        elif entered is not None:
+            raise AssertionError("a walk-in that entered left again")
+    assert entered is not None and 3.0 < entered < 4.0  # soon after A walked off, not at 1 s
+    crowd.reset()  # replays from the Scene's own enter times
+    crowd.step(DT)
+    assert not crowd.active[1]
+
+
 def test_waypoints_loop_and_last_waypoint_stands():
     square = ((2.0, 0.0), (2.0, 2.0), (0.0, 2.0), (0.0, 0.0))
     looper = PedestrianSpec(start=(0.0, 0.0), waypoints=square, loop=True)
