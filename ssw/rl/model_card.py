@@ -73,6 +73,33 @@ def read_eval_summary(eval_dir: str | os.PathLike[str]) -> list[dict[str, str]]:
         raise FileNotFoundError(f"{path}: no such file (is {eval_dir} an ssw eval run?)") from None
 
 
+def read_robustness(eval_dir: str | os.PathLike[str], method: str) -> dict[str, Any]:
+    """The perturbation sweep of ``method`` in an ``ssw eval --perturb-sweep`` run, for the card:
+    per perturbation, success / collision rates and ego / social scores over the whole suite
+    (its ``all`` row where the suite has several groups)."""
+    rows = [r for r in read_eval_summary(eval_dir) if r["method"] == method]
+    if not rows:
+        raise ValueError(f"{Path(eval_dir) / 'summary.csv'}: no rows for method {method!r}")
+    pooled = {r["perturbation"] for r in rows if r["group"] == "all"}
+    out: dict[str, dict[str, float | int]] = {}
+    for r in rows:
+        if r["perturbation"] in pooled and r["group"] != "all":
+            continue
+        out[r["perturbation"]] = {
+            "n_episodes": int(r["n_episodes"]),
+            **{
+                k: float(r[k])
+                for k in ("success_rate", "collision_rate", "ego_score", "social_score")
+                if r.get(k) not in (None, "")
+            },
+        }
+    try:
+        command = json.loads((Path(eval_dir) / "config.json").read_text())["command"]
+    except (OSError, ValueError, KeyError):
+        command = None
+    return {"command": command, "suites": sorted({r["suite"] for r in rows}), "rows": out}
+
+
 def plot_learning_curve(progress: dict[str, Any], path: str | os.PathLike[str], title: str) -> None:
     """Training success (last 100 episodes) and return vs env steps, validation success."""
     import matplotlib
@@ -114,6 +141,7 @@ def write_model_card(
     progress: dict[str, Any],
     source: str,
     evaluation: list[dict[str, str]] | None = None,
+    robustness: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Write out_dir/model_card.json and learning_curve.png; returns the card."""
     out = Path(out_dir)
@@ -141,6 +169,8 @@ def write_model_card(
         "test_evaluation": evaluation,
         "learning_curve": CURVE,
     }
+    if robustness is not None:
+        card["robustness"] = robustness
     plot_learning_curve(progress, out / CURVE, f"{name}: DDPG learning curve")
     atomic_write_text(out / CARD, json.dumps(card, indent=2, default=str) + "\n")
     return card
@@ -152,8 +182,13 @@ def export_policy(
     which: str = "best",
     name: str | None = None,
     eval_dir: str | os.PathLike[str] | None = None,
+    robustness_dir: str | os.PathLike[str] | None = None,
+    method: str | None = None,
 ) -> Path:
-    """Copy the run's policy_{which}.pt to out_dir/policy.pt and write its model card."""
+    """Copy the run's policy_{which}.pt to out_dir/policy.pt and write its model card.
+    ``eval_dir``: an ``ssw eval`` run on the test seeds to embed (its summary.csv);
+    ``robustness_dir``: an ``ssw eval --perturb-sweep`` run, embedded per perturbation for
+    ``method`` (the method name in that run; default: the card's name)."""
     run = Path(run_dir)
     if which not in ("best", "last"):
         raise ValueError(f"which must be 'best' or 'last', got {which!r}")
@@ -167,5 +202,14 @@ def export_policy(
     payload = {k: v for k, v in ckpt.items() if k not in ("format", "version", "kind")}
     save_checkpoint(out / POLICY, payload, "policy")
     evaluation = read_eval_summary(eval_dir) if eval_dir else None
-    write_model_card(out, name or out.name, ckpt, progress, source=f"{src}", evaluation=evaluation)
+    robust = read_robustness(robustness_dir, method or name or out.name) if robustness_dir else None
+    write_model_card(
+        out,
+        name or out.name,
+        ckpt,
+        progress,
+        source=f"{src}",
+        evaluation=evaluation,
+        robustness=robust,
+    )
     return out / POLICY

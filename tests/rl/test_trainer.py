@@ -201,3 +201,35 @@ def test_actor_warmup_trains_the_critic_first(tmp_path):
     train(load_train_config(None, held), tmp_path / "b", progress=False)
     b = load_checkpoint(tmp_path / "b" / "policy_last.pt")
     assert any(not torch.equal(ego["actor"][k], b["actor"][k]) for k in ego["actor"])
+
+
+def test_model_card_embeds_a_perturbation_sweep(tmp_path):
+    import csv
+
+    from ssw.rl.model_card import read_robustness
+
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    cols = ["suite", "group", "method", "perturbation", "n_episodes", "success_rate",
+            "collision_rate", "ego_score", "social_score"]  # fmt: skip
+    rows = [
+        ["crowd", "crossing-4", "ego", "none", "10", "0.6", "0.4", "80", "60"],
+        ["crowd", "all", "ego", "none", "120", "0.5", "0.45", "81.5", "58.25"],
+        ["crowd", "all", "ego", "dropout", "120", "0.25", "0.7", "79", "55"],
+        ["crowd", "all", "greedy", "none", "120", "0.4", "0.6", "70", "50"],
+    ]
+    with open(sweep / "summary.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        w.writerows(rows)
+    (sweep / "config.json").write_text(json.dumps({"command": "ssw eval --perturb-sweep"}))
+    r = read_robustness(sweep, "ego")
+    assert r["command"] == "ssw eval --perturb-sweep" and r["suites"] == ["crowd"]
+    assert r["rows"] == {
+        "none": {"n_episodes": 120, "success_rate": 0.5, "collision_rate": 0.45,
+                 "ego_score": 81.5, "social_score": 58.25},
+        "dropout": {"n_episodes": 120, "success_rate": 0.25, "collision_rate": 0.7,
+                    "ego_score": 79.0, "social_score": 55.0},
+    }  # fmt: skip
+    with pytest.raises(ValueError, match="no rows for method 'social'"):
+        read_robustness(sweep, "social")
