@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import pytest
 import torch
 
 from ssw.rl.config import load_train_config
@@ -23,10 +22,9 @@ def _success(agent: DDPG, cfg) -> float:
     return m["success_rate"]
 
 
-# Marked slow (run with `pytest -m slow`): on the shared 2-core machine under load it ran past
-# 10 minutes, and a CI run that overruns lands nothing. Issue 4 wants it in CI (<= 5 min): put it
-# back once its time is measured on an idle 2-core machine.
-@pytest.mark.slow
+# In CI (issue 4: <= 5 min): 94 s on an idle 2-core machine (the whole test, both success
+# evaluations included). It is CPU-bound: on a machine shared with other jobs it takes
+# proportionally longer (365 s beside a 2-worker evaluation, > 10 min under 2 trainings).
 def test_ddpg_learns_to_reach_the_goal_in_an_empty_room(tmp_path):
     cfg = load_train_config(
         None,
