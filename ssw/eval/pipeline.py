@@ -412,6 +412,7 @@ def evaluate(
     multi = len(cfg.perturbations) > 1
     rob_figs = draw_robustness_figures(out, rows, cfg) if cfg.figures and multi else {}
     wall = time.perf_counter() - t0
+    splits = sorted({g.split for s in suites for g in s.groups})
     info = ReportInfo(
         command=command,
         lines=[
@@ -419,8 +420,8 @@ def evaluate(
             f"methods: {', '.join(_display(m) for m in methods)}",
             ("perturbations: " if multi else "perturbation: ")
             + "; ".join(c.describe() for c in cfg.perturbations),
-            "scene seeds: test split (ssw.seeding.split_seed('test', i)); records: records.jsonl; "
-            "summary: summary.csv",
+            f"scene seeds: {' and '.join(splits)} split (ssw.seeding.split_seed(split, i)); "
+            "records: records.jsonl; summary: summary.csv",
             f"wall time: {wall:.0f} s with {cfg.workers} worker(s)"
             + (f" on Ray ({cfg.ray})" if cfg.ray else ""),
         ],

@@ -10,12 +10,16 @@ Paper-sized suites follow the paper's protocol (Evaluation, "In the simulator"):
 The ``-large`` variants run more scenes per group (200 maps; 50 per crowd group; 200 combined);
 their first scenes are the paper-sized suite's scenes (the seeds are a superset), so a large run
 extends a small one. Seeds come from the test split (``ssw.seeding.split_seed("test", i)``),
-never seen in training; each group has its own block of indices. CADRL needs the full state and
+never seen in training; each group has its own block of indices. The ``-val`` variants
+(100 maps; 25 per crowd group; 100 combined) draw the same groups from the validation split
+instead, away from the indices the trainer's periodic evaluation uses: they are for choosing
+between checkpoints, so that the test suites stay untouched by that choice. CADRL needs the full state and
 cannot handle static obstacles, so, as in the paper, it runs on the crowd suites only.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -31,6 +35,8 @@ DEFAULT_METHODS = ("ego", "social", "greedy", "dwa", "cadrl")
 CROWD_ONLY_METHODS = ("cadrl",)
 #: Test-split index blocks: each group's seeds are split_seed("test", base + i).
 _GROUP_BLOCK = 10_000
+#: Validation suites start here in the val split (the trainer's evaluation uses 0, 1, ...).
+VAL_SUITE_OFFSET = 5_000_000
 
 
 @dataclass(frozen=True)
@@ -44,12 +50,13 @@ class Group:
     seed_base: int  # test-split index of the first scene
     scenario: str = ""  # crowd scenario label for plots ("" when none)
     size: int = 0  # crowd size label for plots (0 when none)
+    split: str = "test"  # the ssw.seeding split the seeds come from
 
     def cfg_dict(self) -> dict[str, Any]:
         return dict(self.cfg)
 
     def seed(self, index: int) -> int:
-        return split_seed("test", self.seed_base + index)
+        return split_seed(self.split, self.seed_base + index)
 
 
 @dataclass(frozen=True)
@@ -106,6 +113,14 @@ def _combined(n: int) -> tuple[Group, ...]:
     return (Group("combined", "combined", (), n, 100 * _GROUP_BLOCK),)
 
 
+def _val(groups: tuple[Group, ...]) -> tuple[Group, ...]:
+    """The same groups on validation-split seeds (see the module doc)."""
+    return tuple(
+        dataclasses.replace(g, seed_base=VAL_SUITE_OFFSET + g.seed_base, split="val")
+        for g in groups
+    )
+
+
 def _build() -> dict[str, Suite]:
     return {
         s.name: s
@@ -123,6 +138,21 @@ def _build() -> dict[str, Suite]:
                 "combined", "static obstacles + crowd, 10 runs (Fig. 6-right)", _combined(10), False
             ),
             Suite("combined-large", "static obstacles + crowd, 200 runs", _combined(200), False),
+            Suite(
+                "mapless-val",
+                "mapless-large's groups, 100 validation maps",
+                _val(_mapless(100)),
+                False,
+            ),
+            Suite(
+                "crowd-val", "crowd-large's groups, 25 validation runs each", _val(_crowd(25)), True
+            ),
+            Suite(
+                "combined-val",
+                "combined-large's groups, 100 validation runs",
+                _val(_combined(100)),
+                False,
+            ),
         )
     }
 
@@ -148,10 +178,7 @@ def resize(suite: Suite, episodes: int) -> Suite:
     """The same suite with ``episodes`` scenes per group (the first scenes are unchanged)."""
     if episodes < 1:
         raise ValueError(f"episodes per group must be >= 1, got {episodes}")
-    groups = tuple(
-        Group(g.name, g.generator, g.cfg, episodes, g.seed_base, g.scenario, g.size)
-        for g in suite.groups
-    )
+    groups = tuple(dataclasses.replace(g, episodes=episodes) for g in suite.groups)
     return Suite(suite.name, suite.description, groups, suite.crowd)
 
 

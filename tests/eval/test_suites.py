@@ -14,7 +14,7 @@ from ssw.eval.suites import (
     parse_list,
     resize,
 )
-from ssw.seeding import seed_split
+from ssw.seeding import seed_split, split_seed
 
 
 def test_paper_sized_suites_match_the_paper():
@@ -40,6 +40,22 @@ def test_seeds_are_test_split_unique_and_large_suites_extend_small_ones():
         assert all(big[(s.group, s.index)] == s.seed for s in specs)
     assert len(set(all_seeds)) == len(all_seeds)
     assert {seed_split(s) for s in all_seeds} == {"test"}
+
+
+def test_validation_suites_mirror_the_large_ones_on_unused_val_seeds():
+    for name in ("mapless", "crowd", "combined"):
+        val, large = get_suite(f"{name}-val"), get_suite(f"{name}-large")
+        assert [(g.name, g.cfg) for g in val.groups] == [(g.name, g.cfg) for g in large.groups]
+        seeds = [s.seed for s in episode_specs(val)]
+        assert {seed_split(s) for s in seeds} == {"val"} and len(set(seeds)) == len(seeds)
+        # clear of the trainer's periodic evaluation (val indices 0, 1, ...)
+        assert min(seeds) >= split_seed("val", 1_000_000)
+        assert val.crowd == large.crowd
+    assert get_suite("mapless-val").episodes == 100
+    assert get_suite("crowd-val").episodes == 300
+    assert episode_specs(resize(get_suite("crowd-val"), 1))[0].seed == (
+        episode_specs(get_suite("crowd-val"))[0].seed
+    )
 
 
 def test_resize_keeps_the_first_scenes():
