@@ -20,7 +20,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from ssw.rl.checkpoint import current_umask, load_checkpoint, save_checkpoint
+from ssw.rl.checkpoint import CheckpointError, current_umask, load_checkpoint, save_checkpoint
 from ssw.scene import atomic_write_text
 
 CARD = "model_card.json"
@@ -100,6 +100,33 @@ def read_robustness(eval_dir: str | os.PathLike[str], method: str) -> dict[str, 
     return {"command": command, "suites": sorted({r["suite"] for r in rows}), "rows": out}
 
 
+def init_lineage(init: str | None, max_depth: int = 8) -> list[dict[str, Any]]:
+    """The chain of checkpoints a run was initialised from (``config.init``, then that
+    checkpoint's own ``init``, ...): what each contributed in env steps, updates and wall-clock.
+    A checkpoint no longer on disk ends the chain with ``"available": False``."""
+    chain: list[dict[str, Any]] = []
+    seen: set[str] = set()
+    while init and init not in seen and len(chain) < max_depth:
+        seen.add(init)
+        try:
+            data = load_checkpoint(init)
+        except CheckpointError:
+            chain.append({"checkpoint": init, "available": False})
+            break
+        meta = data.get("meta", {})
+        chain.append(
+            {
+                "checkpoint": init,
+                "policy": meta.get("policy"),
+                "env_steps": meta.get("env_steps"),
+                "updates": meta.get("updates"),
+                "wall_clock_s": meta.get("wall_clock_s"),
+            }
+        )
+        init = (data.get("config") or {}).get("init") or None
+    return chain
+
+
 def plot_learning_curve(progress: dict[str, Any], path: str | os.PathLike[str], title: str) -> None:
     """Training success (last 100 episodes) and return vs env steps, validation success."""
     import matplotlib
@@ -169,6 +196,14 @@ def write_model_card(
         "test_evaluation": evaluation,
         "learning_curve": CURVE,
     }
+    lineage = init_lineage((policy_ckpt.get("config") or {}).get("init"))
+    if lineage:
+        card["initialised_from"] = lineage
+        steps = [meta.get("env_steps")] + [c.get("env_steps") for c in lineage]
+        walls = [meta.get("wall_clock_s")] + [c.get("wall_clock_s") for c in lineage]
+        if all(isinstance(x, int | float) for x in steps + walls):
+            card["lineage_env_steps"] = int(sum(steps))
+            card["lineage_wall_clock_s"] = float(sum(walls))
     if robustness is not None:
         card["robustness"] = robustness
     plot_learning_curve(progress, out / CURVE, f"{name}: DDPG learning curve")
@@ -201,8 +236,16 @@ def export_policy(
     out = Path(out_dir)
     payload = {k: v for k, v in ckpt.items() if k not in ("format", "version", "kind")}
     save_checkpoint(out / POLICY, payload, "policy")
-    evaluation = read_eval_summary(eval_dir) if eval_dir else None
-    robust = read_robustness(robustness_dir, method or name or out.name) if robustness_dir else None
+    card_method = method or name or out.name
+    evaluation = None
+    if eval_dir:  # the card's own rows (an eval run may hold several methods)
+        rows = read_eval_summary(eval_dir)
+        evaluation = [r for r in rows if r.get("method") == card_method]
+        if not evaluation:
+            raise ValueError(
+                f"{Path(eval_dir) / 'summary.csv'}: no rows for method {card_method!r}"
+            )
+    robust = read_robustness(robustness_dir, card_method) if robustness_dir else None
     write_model_card(
         out,
         name or out.name,

@@ -123,6 +123,12 @@ def test_init_from_a_checkpoint(tmp_path):
     s = load_checkpoint(tmp_path / "social" / "policy_last.pt")
     for k in ego["actor"]:
         assert torch.equal(ego["actor"][k], s["actor"][k])
+    # the social card records what it was initialised from, and the lineage's totals
+    export_policy(tmp_path / "social", tmp_path / "card", "last")
+    card = json.loads((tmp_path / "card" / "model_card.json").read_text())
+    (parent,) = card["initialised_from"]
+    assert parent["env_steps"] == 70 and parent["policy"] == "ego"
+    assert card["lineage_env_steps"] == 70 + card["checkpoint_env_steps"]
 
 
 def test_config_overrides_and_errors(tmp_path):
@@ -233,3 +239,12 @@ def test_model_card_embeds_a_perturbation_sweep(tmp_path):
     }  # fmt: skip
     with pytest.raises(ValueError, match="no rows for method 'social'"):
         read_robustness(sweep, "social")
+    # export: the card keeps its own method's rows of the eval run, and the sweep
+    cfg = load_train_config(None, [*TINY, "total_steps=40", "eval.every_steps=0"])
+    train(cfg, tmp_path / "run", progress=False)
+    export_policy(tmp_path / "run", tmp_path / "ego", "last", eval_dir=sweep, robustness_dir=sweep)
+    card = json.loads((tmp_path / "ego" / "model_card.json").read_text())
+    assert {r["method"] for r in card["test_evaluation"]} == {"ego"}
+    assert len(card["test_evaluation"]) == 3 and card["robustness"] == r
+    with pytest.raises(ValueError, match="no rows for method 'dwa'"):
+        export_policy(tmp_path / "run", tmp_path / "dwa", "last", eval_dir=sweep)
