@@ -175,6 +175,12 @@ def test_node_publishes_twist_from_scan_odometry_and_goal(tmp_path):
 
     # Goal 3 m straight ahead in free space (greedy policy): full cruise speed, no turn.
     param = np.array(phases["param"])
+    # The node commands zero until its first scan and odometry have arrived (by design; the
+    # driver starts publishing them as it starts listening), so a leading zero Twist or two
+    # is the startup race, not a fault.
+    first = int(np.argmax(param[:, 1] != 0.0)) if len(param) else 0
+    assert first <= 5 and np.all(param[:first, 1:] == 0.0), param[:5]
+    param = param[first:]
     assert len(param) >= 15, f"expected ~24 Twists at 20 Hz in 1.2 s, got {len(param)}"
     assert np.all(param[:, 1] == pytest.approx(1.0)) and np.all(np.abs(param[:, 2]) < 1e-6)
     # ~20 Hz: median spacing 0.05 s.
