@@ -16,9 +16,9 @@ Bullet culls the robot's links and the floor before any narrow-phase test
 (``ssw.bullet.jackal.GROUP_RAY``). Starting outside the robot's boxes mattered before that
 (every ray starting inside one paid a GJK test against it: 0.5 ms per scan when all did).
 Nothing can lie closer than ``start_m`` (< range_min) to the focal point without overlapping
-the robot first (the chassis front is 0.09 m ahead of it). A beam that hits nothing reads exactly ``range_max``. The exact ranges
-then go through the 2D laser's noise model (``ssw.sim2d.laser.apply_noise``), so both worlds
-share one noise model.
+the robot first (the chassis front is 0.09 m ahead of it). A beam that hits nothing reads
+exactly ``range_max``. The exact ranges then go through the 2D laser's noise model
+(``ssw.sim2d.laser.apply_noise``), so both worlds share one noise model.
 """
 
 from __future__ import annotations

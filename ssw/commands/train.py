@@ -7,7 +7,8 @@
 Without ``--config`` the policy's shipped config is used (train/configs/<policy>.toml).
 ``--set`` overrides config keys (dotted, TOML values: ``--set ddpg.actor_lr=3e-4``).
 ``--resume`` continues the run in ``--run-dir`` from its last checkpoint (its own config; only
-``total_steps`` and ``max_wall_s`` may be raised and ``num_threads`` changed with ``--set``). Prints the run directory when done.
+``total_steps`` and ``max_wall_s`` may be raised and ``num_threads`` changed with ``--set``).
+Prints the run directory when done.
 """
 
 from __future__ import annotations

@@ -13,8 +13,9 @@ extends a small one. Seeds come from the test split (``ssw.seeding.split_seed("t
 never seen in training; each group has its own block of indices. The ``-val`` variants
 (100 maps; 25 per crowd group; 100 combined) draw the same groups from the validation split
 instead, away from the indices the trainer's periodic evaluation uses: they are for choosing
-between checkpoints, so that the test suites stay untouched by that choice. CADRL needs the full state and
-cannot handle static obstacles, so, as in the paper, it runs on the crowd suites only.
+between checkpoints, so that the test suites stay untouched by that choice. CADRL needs the
+full state and cannot handle static obstacles, so, as in the paper, it runs on the crowd
+suites only.
 """
 
 from __future__ import annotations

@@ -73,13 +73,19 @@ def read_eval_summary(eval_dir: str | os.PathLike[str]) -> list[dict[str, str]]:
         raise FileNotFoundError(f"{path}: no such file (is {eval_dir} an ssw eval run?)") from None
 
 
+def method_rows(eval_dir: str | os.PathLike[str], method: str) -> list[dict[str, str]]:
+    """The summary.csv rows of ``method`` in an ``ssw eval`` run (ValueError if it has none)."""
+    rows = [r for r in read_eval_summary(eval_dir) if r.get("method") == method]
+    if not rows:
+        raise ValueError(f"{Path(eval_dir) / 'summary.csv'}: no rows for method {method!r}")
+    return rows
+
+
 def read_robustness(eval_dir: str | os.PathLike[str], method: str) -> dict[str, Any]:
     """The perturbation sweep of ``method`` in an ``ssw eval --perturb-sweep`` run, for the card:
     per perturbation, success / collision rates and ego / social scores over the whole suite
     (its ``all`` row where the suite has several groups)."""
-    rows = [r for r in read_eval_summary(eval_dir) if r["method"] == method]
-    if not rows:
-        raise ValueError(f"{Path(eval_dir) / 'summary.csv'}: no rows for method {method!r}")
+    rows = method_rows(eval_dir, method)
     pooled = {r["perturbation"] for r in rows if r["group"] == "all"}
     out: dict[str, dict[str, float | int]] = {}
     for r in rows:
@@ -237,14 +243,8 @@ def export_policy(
     payload = {k: v for k, v in ckpt.items() if k not in ("format", "version", "kind")}
     save_checkpoint(out / POLICY, payload, "policy")
     card_method = method or name or out.name
-    evaluation = None
-    if eval_dir:  # the card's own rows (an eval run may hold several methods)
-        rows = read_eval_summary(eval_dir)
-        evaluation = [r for r in rows if r.get("method") == card_method]
-        if not evaluation:
-            raise ValueError(
-                f"{Path(eval_dir) / 'summary.csv'}: no rows for method {card_method!r}"
-            )
+    # the card's own rows (an eval run may hold several methods)
+    evaluation = method_rows(eval_dir, card_method) if eval_dir else None
     robust = read_robustness(robustness_dir, card_method) if robustness_dir else None
     write_model_card(
         out,
