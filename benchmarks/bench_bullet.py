@@ -7,7 +7,8 @@ Run it pinned to one core for the one-core figure:
 
     taskset -c 0 python benchmarks/bench_bullet.py
 
-Printed: ms per scan (one rayTestBatch + conversion), ms per control step (0.05 s: 2 scans,
+``--no-predict`` casts every beam at full length (the rays are otherwise shortened from the
+previous frame, ``BulletConfig.ray_predict``). Printed: ms per scan (rayTestBatch + conversion), ms per control step (0.05 s: 2 scans,
 12 physics substeps at 240 Hz, crowd, contacts, noise, state) and the real-time factor
 0.05 s / step time, as the median and the best of --chunks timed chunks, in wall time and in
 this process's CPU time. On a shared machine the median counts time the core spent on other
@@ -94,11 +95,14 @@ def main() -> int:
     ap.add_argument("--chunks", type=int, default=40, help="timed chunks of control steps")
     ap.add_argument("--chunk", type=int, default=20, help="control steps per chunk")
     ap.add_argument("--threads", type=int, default=1, help="rayTestBatch threads")
+    ap.add_argument(
+        "--no-predict", action="store_true", help="full-length rays only (BulletConfig.ray_predict)"
+    )
     args = ap.parse_args()
     from ssw.bullet import BulletConfig
 
     scene = bench_scene()
-    world = World(config=BulletConfig(ray_threads=args.threads))
+    world = World(config=BulletConfig(ray_threads=args.threads, ray_predict=not args.no_predict))
     rng = np.random.default_rng(0)
     world.load(scene, rng)  # warm-up: numba caches, first BVH builds
     loads = []
@@ -136,6 +140,11 @@ def main() -> int:
             f"{np.median(st) * 1e3:.3f} ms, best {st.min() * 1e3:.3f} ms | real-time factor "
             f"median {scene.dt / np.median(st):.1f}x, best {scene.dt / st.min():.1f}x"
         )
+    frames = 2 * args.chunks * args.chunk
+    print(
+        f"rays shortened from the previous frame: {'off' if args.no_predict else 'on'}"
+        f" ({world.lidar.recast_beams / frames:.1f} beams per frame cast twice)"
+    )
     print(f"target: >= 20x real time; load (full rebuild): {np.median(loads) * 1e3:.1f} ms")
     world.close()
     return 0

@@ -40,6 +40,10 @@ class BulletConfig:
     kept, the products (<= 5 % of them) dropped - no measurable effect on a flat floor."""
     ray_threads: int = 1
     """Threads of each rayTestBatch (1: single core)."""
+    ray_predict: bool = True
+    """Cast each beam first only as far as the previous frame says it reaches, and again over
+    the rest only when that returns nothing (``ssw.bullet.lidar``): the same ranges, fewer
+    tests. False: one full-length ray per beam."""
     mesh_tol_m: float = 5e-4
     """Largest radial error of the polygons that stand for discs and ellipses [m]."""
     pedestrian_body: str = "shape"
@@ -82,8 +86,9 @@ class BulletConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise bad(name, "must be an integer >= 1")
-        if not isinstance(self.products_of_inertia, bool):
-            raise bad("products_of_inertia", "must be true or false")
+        for name in ("products_of_inertia", "ray_predict"):
+            if not isinstance(getattr(self, name), bool):
+                raise bad(name, "must be true or false")
         if self.pedestrian_body not in BODY_MODES:
             raise bad("pedestrian_body", f"must be one of {', '.join(BODY_MODES)}")
         if not 0.0 <= self.contact_tol_m < 0.05:

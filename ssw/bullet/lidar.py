@@ -19,11 +19,24 @@ Nothing can lie closer than ``start_m`` (< range_min) to the focal point without
 the robot first (the chassis front is 0.09 m ahead of it). A beam that hits nothing reads
 exactly ``range_max``. The exact ranges then go through the 2D laser's noise model
 (``ssw.sim2d.laser.apply_noise``), so both worlds share one noise model.
+
+Rays shortened from the previous frame (``predict``). Bullet's ray test has no early out: a
+ray walks the mesh's bounding-volume tree over its whole length, also past its first hit. So
+each beam is first cast only as far as the previous frame says it can reach (the largest
+previous range of the beams around it, the yaw change since then taken out, plus the
+distance the laser moved and a margin for moving pedestrians). A beam that hits within its
+short ray has found its closest hit (any nearer surface would lie on the short ray too); only
+the beams that return nothing are cast again, over the rest of their length (starting a
+millimetre before the short end, so a surface exactly at the cut is not lost between the two
+rays). The result is the one full ray gives, however good or bad the prediction; the
+prediction only decides how much is saved (measured with 12 pedestrians and 20 obstacles:
+20 % of a scan with a perfect prediction).
 """
 
 from __future__ import annotations
 
 import gc
+import math
 from operator import itemgetter
 
 import numpy as np
@@ -35,6 +48,34 @@ from ssw.sim2d.laser import LaserConfig
 #: Collision groups a laser ray can hit.
 RAY_MASK = GROUP_STATIC | GROUP_PEDESTRIAN
 _FRACTION = itemgetter(2)
+#: The second ray of a beam starts this far before the end of its first one [m].
+_OVERLAP_M = 1e-3
+#: Predicted reach = previous range + laser displacement + this [m] (pedestrians walk <= 2 m/s:
+#: 5 cm per 40 Hz frame; a beam whose prediction falls short is only cast again).
+_MARGIN_M = 0.2
+#: Beams either side of the yaw-shifted previous beam whose ranges bound the prediction.
+_WINDOW = 2
+#: Larger yaw changes between frames [rad] (a reset, a teleport) cast full rays.
+_MAX_DYAW = 0.5
+
+
+def _cast_fractions(client: int, threads: int, frm: np.ndarray, to: np.ndarray) -> np.ndarray:
+    """Hit fractions (n,) of one rayTestBatch (1.0 exactly: no hit)."""
+    # The batch comes back as n tuples of tuples (~13k short-lived objects for a full scan);
+    # with the cyclic GC on, they trigger collections that scan every live object in the
+    # process. Nothing here makes a cycle, so the GC is paused for the call.
+    gc_on = gc.isenabled()
+    gc.disable()
+    try:
+        hits = pb.rayTestBatch(
+            frm, to, numThreads=threads, collisionFilterMask=RAY_MASK, physicsClientId=client
+        )
+        frac = np.fromiter(map(_FRACTION, hits), dtype=np.float64, count=len(hits))
+        del hits
+    finally:
+        if gc_on:
+            gc.enable()
+    return frac
 
 
 class Hokuyo:
@@ -47,9 +88,11 @@ class Hokuyo:
         laser_in_base: np.ndarray,
         start_m: float,
         threads: int = 1,
+        predict: bool = True,
     ) -> None:
         """``laser_in_base``: (4, 4) laser frame in the robot's base_link frame; ``start_m``:
-        where rays start, out from the focal point [m] (below ``cfg.range_min``)."""
+        where rays start, out from the focal point [m] (below ``cfg.range_min``);
+        ``predict``: shorten the rays from the previous frame (same ranges, less work)."""
         if not 0.0 <= start_m < cfg.range_min:
             raise ValueError(f"ray start {start_m} m must lie in [0, range_min)")
         self.client = client
@@ -63,9 +106,22 @@ class Hokuyo:
         dirs = np.c_[np.cos(ang), np.sin(ang), np.zeros(len(ang))] @ R.T
         self._near = dirs * self.start_m
         self._far = dirs * self._range
+        self._dirs = dirs
         self._origin = laser_in_base[:3, 3].copy()
         self._from = np.empty_like(dirs)
         self._to = np.empty_like(dirs)
+        self._wdirs = np.empty_like(dirs)
+        self.predict = bool(predict)
+        self._inc = float(ang[1] - ang[0]) if len(ang) > 1 else 1.0
+        self._prev: np.ndarray | None = None  # exact ranges of the previous frame [m]
+        self._prev_o = np.zeros(3)
+        self._prev_yaw = 0.0
+        #: Beams cast a second time since construction (a measure of the prediction).
+        self.recast_beams = 0
+
+    def forget(self) -> None:
+        """Drop the previous frame (the robot was placed anew): the next frame casts full rays."""
+        self._prev = None
 
     def origin(self, base_pos: np.ndarray, base_R: np.ndarray) -> np.ndarray:
         """World position (3,) of the laser's focal point for a base_link pose."""
@@ -79,24 +135,52 @@ class Hokuyo:
         self._from += o
         np.matmul(self._far, base_R.T, out=self._to)
         self._to += o
-        # The batch comes back as n_beams tuples of tuples (~13k short-lived objects); with the
-        # cyclic GC on, they trigger collections that scan every live object in the process.
-        # Nothing here makes a cycle, so the GC is paused for the call.
-        gc_on = gc.isenabled()
-        gc.disable()
-        try:
-            hits = pb.rayTestBatch(
-                self._from,
-                self._to,
-                numThreads=self.threads,
-                collisionFilterMask=RAY_MASK,
-                physicsClientId=self.client,
-            )
+        yaw = math.atan2(base_R[1, 0], base_R[0, 0])
+        reach = self._reach(o, yaw) if self.predict else None
+        if reach is None:
+            frac = _cast_fractions(self.client, self.threads, self._from, self._to)
             # A miss reports hit fraction 1.0 exactly: it reads range_max without a test.
-            frac = np.fromiter(map(_FRACTION, hits), dtype=np.float64, count=len(hits))
-            del hits
-        finally:
-            if gc_on:
-                gc.enable()
-        np.multiply(frac, self._range - self.start_m, out=out)
-        out += self.start_m
+            np.multiply(frac, self._range - self.start_m, out=out)
+            out += self.start_m
+        else:
+            wd = np.matmul(self._dirs, base_R.T, out=self._wdirs)
+            short_to = wd * reach[:, None]
+            short_to += o
+            frac = _cast_fractions(self.client, self.threads, self._from, short_to)
+            np.multiply(frac, reach - self.start_m, out=out)
+            out += self.start_m
+            again = np.flatnonzero((frac == 1.0) & (reach < self._range))
+            if len(again):
+                self.recast_beams += len(again)
+                r0 = reach[again] - _OVERLAP_M
+                frm = wd[again] * r0[:, None]
+                frm += o
+                f2 = _cast_fractions(self.client, self.threads, frm, self._to[again])
+                out[again] = r0 + f2 * (self._range - r0)
+        if self.predict:
+            if self._prev is None:
+                self._prev = np.empty_like(out)
+            self._prev[:] = out
+            self._prev_o[:] = o
+            self._prev_yaw = yaw
+
+    def _reach(self, o: np.ndarray, yaw: float) -> np.ndarray | None:
+        """How far each beam of this frame is cast first [m] (None: full rays)."""
+        if self._prev is None:
+            return None
+        dyaw = math.remainder(yaw - self._prev_yaw, math.tau)
+        if abs(dyaw) > _MAX_DYAW:
+            return None
+        # Beam i now points where the previous frame's beam i + dyaw / inc pointed.
+        shift = dyaw / self._inc
+        lo, hi = math.floor(shift) - _WINDOW, math.ceil(shift) + _WINDOW
+        n = len(self._prev)
+        pad = max(abs(lo), abs(hi))
+        padded = np.full(n + 2 * pad, self._range)  # beams beyond the FOV: unknown
+        padded[pad : pad + n] = self._prev
+        reach = padded[pad + lo : pad + lo + n].copy()
+        for k in range(lo + 1, hi + 1):
+            np.maximum(reach, padded[pad + k : pad + k + n], out=reach)
+        reach += float(np.linalg.norm(o - self._prev_o)) + _MARGIN_M
+        np.minimum(reach, self._range, out=reach)
+        return reach

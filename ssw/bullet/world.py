@@ -188,7 +188,12 @@ class World:
             urdf_file=self._urdf_file,
         )
         self.lidar = Hokuyo(
-            c, self.laser_cfg, self.facts.laser_T, self._ray_start_m, self.cfg.ray_threads
+            c,
+            self.laser_cfg,
+            self.facts.laser_T,
+            self._ray_start_m,
+            self.cfg.ray_threads,
+            self.cfg.ray_predict,
         )
         self.static = build_static_body(
             c, scene.obstacles, self.cfg.mesh_tol_m, self._laser_height_m, visuals=self.gui
@@ -268,6 +273,7 @@ class World:
         self._hit: dict[str, float] = {}
         pose, _, p, R = self.body.read()
         self._poses[:] = pose
+        self.lidar.forget()  # the robot was placed anew: no previous frame to go by
         self.lidar.cast(self._exact[0], p, R)
         self._exact[1:] = self._exact[0]
         self._finish_step()

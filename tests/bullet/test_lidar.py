@@ -114,3 +114,53 @@ def test_rays_start_outside_every_robot_bounding_box_they_could_meet(world, kit)
             assert name == "laser_mount_joint"
             corners = [(x, y) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])]
             assert max(math.hypot(x - laser[0], y - laser[1]) for x, y in corners) < start
+
+
+def test_rays_shortened_from_the_previous_frame_give_the_full_rays_ranges(kit):
+    """``ray_predict``: a beam cast first only as far as the previous frame reached, and again
+    over the rest when that returns nothing, reads what one full ray reads - while driving,
+    spinning, with pedestrians crossing in front of far walls (beams that jump from near to
+    far must be cast twice) and after a reload."""
+    from ssw.bullet import BulletConfig
+    from ssw.scene import PedestrianSpec
+
+    base = kit.mixed()
+    peds = tuple(
+        PedestrianSpec(
+            start=(1.5 + 0.8 * i, -2.5 if i % 2 else 2.5),
+            waypoints=((1.5 + 0.8 * i, 2.5 if i % 2 else -2.5),),
+            radius=0.25,
+            pref_speed=1.4,
+            shape=("circle", "ellipse", "box", "legs")[i % 4],
+            loop=True,
+        )
+        for i in range(4)
+    )
+    scene = Scene(
+        robot=base.robot,
+        obstacles=base.obstacles,
+        pedestrians=peds,
+        bounds=base.bounds,
+        name="crossing in front of walls",
+    )
+    worlds = [World(laser=EXACT, config=BulletConfig(ray_predict=p)) for p in (True, False)]
+    try:
+        for w in worlds:
+            w.load(scene, kit.rng(3))
+        assert np.array_equal(worlds[0].exact_scans(), worlds[1].exact_scans())
+        worst = 0.0
+        for k in range(120):
+            if k == 60:
+                for w in worlds:
+                    w.load(scene, kit.rng(4))
+            cmd = (0.6, 3.5) if 20 <= k < 35 else (0.8, 0.6 * math.sin(0.2 * k))
+            for w in worlds:
+                w.step(cmd)
+            a, b = worlds[0].exact_scans(), worlds[1].exact_scans()
+            worst = max(worst, float(np.abs(a - b).max()))
+        assert worst < 1e-9
+        assert worlds[0].lidar.recast_beams > 0  # the second rays were needed, and agree
+        assert worlds[1].lidar.recast_beams == 0
+    finally:
+        for w in worlds:
+            w.close()
