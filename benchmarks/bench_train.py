@@ -3,7 +3,8 @@
 Prints updates/s on ``--threads`` torch threads (the issue's target: >= 100 updates/s on 2
 cores), split into sampling (numba, serial: gather + calibrate the 40-frame histories of o and
 o') and the update itself, and the same for the textbook update that recomputes the critic's
-trunk for the actor loss. The buffer is filled with synthetic frames (the learner's cost does not depend
+trunk for the actor loss, and with scan batches that the update turns into conv patches itself
+(torch's im2col) instead of the patches the buffer writes. The buffer is filled with synthetic frames (the learner's cost does not depend
 on their content). Optionally (``--env``) also times env steps/s of ``ssw/Train-v0``.
 
     python benchmarks/bench_train.py [--threads 2] [--updates 200] [--env]
@@ -43,12 +44,16 @@ def fill(buf: ReplayBuffer, n: int, rng: np.random.Generator) -> None:
             )
 
 
-def time_learner(agent: DDPG, buf: ReplayBuffer, n: int, batch: int, n_step: int) -> dict:
+def time_learner(
+    agent: DDPG, buf: ReplayBuffer, n: int, batch: int, n_step: int, patches: bool = True
+) -> dict:
     """Best-of-chunks timing (chunks of 10 updates): the machine is shared, and the fastest
     chunk is the closest to the learner's own cost; the mean is printed too."""
     gamma = agent.cfg.gamma
+    net = agent.net_cfg
+    conv = (net.conv_kernel, net.conv_stride) if patches else None
     for _ in range(10):  # warm-up (numba compile, allocator)
-        agent.update(Batch.from_numpy(buf.sample(batch, gamma, n_step)))
+        agent.update(Batch.from_numpy(buf.sample(batch, gamma, n_step, conv)))
     best_s = best_u = float("inf")
     tot = 0.0
     chunks = max(1, n // 10)
@@ -56,7 +61,7 @@ def time_learner(agent: DDPG, buf: ReplayBuffer, n: int, batch: int, n_step: int
         t_s = t_u = 0.0
         for _ in range(10):
             t0 = time.perf_counter()
-            b = Batch.from_numpy(buf.sample(batch, gamma, n_step))
+            b = Batch.from_numpy(buf.sample(batch, gamma, n_step, conv))
             t1 = time.perf_counter()
             agent.update(b)
             t2 = time.perf_counter()
@@ -110,10 +115,14 @@ def main() -> None:
         f"replay: {buf.nbytes / buf.capacity:.0f} B per transition of capacity "
         f"-> {buf.nbytes / buf.capacity * 1e6 / 2**30:.2f} GiB per 1M transitions"
     )
-    for reuse in (True, False):
+    variants = (
+        (True, True, "trainer's (patches from the buffer, reused critic features)"),
+        (True, False, "scan batches + torch im2col, reused critic features      "),
+        (False, True, "textbook (critic recomputed for the actor), patches      "),
+    )
+    for reuse, patches, label in variants:
         agent = DDPG(net, DDPGConfig(reuse_critic_features=reuse), seed=0)
-        r = time_learner(agent, buf, args.updates, args.batch, args.n_step)
-        label = "reused critic features" if reuse else "textbook (recomputed) "
+        r = time_learner(agent, buf, args.updates, args.batch, args.n_step, patches)
         print(
             f"DDPG {label}: {r['updates_per_s']:6.1f} updates/s best "
             f"(sample {r['sample_ms']:.2f} ms + update {r['update_ms']:.2f} ms), "

@@ -104,6 +104,35 @@ def _gather_calibrated(codes, heads, table, idx, beam_step_rad, max_range, out):
             _calibrated_row(codes, heads, table, idx[b, f], ref, beam_step_rad, mr, out[b, f])
 
 
+@njit(cache=True)
+def _gather_patches(
+    codes, heads, table, idx, beam_step_rad, max_range, kt, kb, st, sb, row, out
+):  # pragma: no cover
+    """out[b] (T', N', kt * kb) = the convolution's patches (``ssw.rl.networks.scan_patches``)
+    of the calibrated history of flat frames idx[b], written straight from the frames.
+
+    The same numbers as ``scan_patches(history)``, without the history in between: torch's
+    im2col copy of a (B, T', N', kt, kb) strided view was 3 ms per batch of 128 (a quarter of
+    a one-thread DDPG update, twice per update), this writes each row's patches as it
+    calibrates it. ``row`` is scratch (n_beams,) float32.
+    """
+    n_batch, n_frames = idx.shape
+    t_out, n_out = out.shape[1], out.shape[2]
+    mr = np.float32(max_range)
+    for b in range(n_batch):
+        ref = heads[idx[b, n_frames - 1]]
+        for t in range(t_out):
+            for k in range(kt):
+                _calibrated_row(
+                    codes, heads, table, idx[b, t * st + k], ref, beam_step_rad, mr, row
+                )
+                for j in range(n_out):
+                    o = k * kb
+                    j0 = j * sb
+                    for c in range(kb):
+                        out[b, t, j, o + c] = row[j0 + c]
+
+
 class ReplayBuffer:
     """Ring buffer of reset/step slots of one env stream (see module doc)."""
 
@@ -270,15 +299,67 @@ class ReplayBuffer:
         )
         return out
 
+    def history_patches(
+        self,
+        end_slot: np.ndarray,
+        start_slot: np.ndarray,
+        kernel: tuple[int, int],
+        stride: tuple[int, int],
+    ) -> np.ndarray:
+        """``scan_patches(history(end_slot, start_slot))`` for a conv of ``kernel`` / ``stride``
+        (time, beams): (B, T', N', kt * kb) float32, built without the history (see
+        ``_gather_patches``)."""
+        (kt, kb), (st, sb) = kernel, stride
+        t_out = (self.n_frames - kt) // st + 1
+        n_out = (self.n_beams - kb) // sb + 1
+        if t_out < 1 or n_out < 1 or min(kt, kb, st, sb) < 1:
+            raise ValueError(
+                f"conv kernel {kernel} / stride {stride} do not fit ({self.n_frames}, "
+                f"{self.n_beams}) histories"
+            )
+        flat = self._frame_index(np.asarray(end_slot), np.asarray(start_slot))
+        out = np.empty((len(flat), t_out, n_out, kt * kb), dtype=np.float32)
+        _gather_patches(
+            self.frames.reshape(-1, self.n_beams),
+            self.headings.reshape(-1),
+            self._table,
+            flat,
+            self.beam_step_rad,
+            self.max_range,
+            kt,
+            kb,
+            st,
+            sb,
+            np.empty(self.n_beams, dtype=np.float32),
+            out,
+        )
+        return out
+
     def stored_frames(self, slot: int) -> np.ndarray:
         """The frames of global slot ``slot`` as stored, decoded to float32 [m] (fps, n_beams)."""
         return self._table[self.frames[slot % self.n_slots]]
 
-    def sample(self, batch_size: int, gamma: float, n_step: int = 1) -> dict[str, np.ndarray]:
-        """A uniform minibatch of transitions as float32 arrays (keys of ``ssw.rl.ddpg.Batch``)."""
-        return self.transitions(self._sample_slots(batch_size), gamma, n_step)
+    def sample(
+        self,
+        batch_size: int,
+        gamma: float,
+        n_step: int = 1,
+        patches: tuple[tuple[int, int], tuple[int, int]] | None = None,
+    ) -> dict[str, np.ndarray]:
+        """A uniform minibatch of transitions as float32 arrays (keys of ``ssw.rl.ddpg.Batch``).
 
-    def transitions(self, k: np.ndarray, gamma: float, n_step: int = 1) -> dict[str, np.ndarray]:
+        ``patches`` = (kernel, stride) of the networks' convolution: ``scan`` / ``next_scan``
+        come as their conv patches (``history_patches``), which the DDPG update takes as is.
+        """
+        return self.transitions(self._sample_slots(batch_size), gamma, n_step, patches)
+
+    def transitions(
+        self,
+        k: np.ndarray,
+        gamma: float,
+        n_step: int = 1,
+        patches: tuple[tuple[int, int], tuple[int, int]] | None = None,
+    ) -> dict[str, np.ndarray]:
         """The transitions of global step slots ``k`` (B,) (see ``sample``)."""
         if n_step < 1:
             raise ValueError(f"n_step must be >= 1, got {n_step}")
@@ -301,12 +382,17 @@ class ReplayBuffer:
             alive &= ~(self.terminated[ij] | self.truncated[ij])
         il = last % s
         discount = disc * ~self.terminated[il]
+        if patches is None:
+            scan, next_scan = self.history(k - 1, start), self.history(last, start)
+        else:
+            scan = self.history_patches(k - 1, start, *patches)
+            next_scan = self.history_patches(last, start, *patches)
         return {
-            "scan": self.history(k - 1, start),
+            "scan": scan,
             "goal": self.goal[(k - 1) % s],
             "action": self.action[i],
             "reward": reward.astype(np.float32),
-            "next_scan": self.history(last, start),
+            "next_scan": next_scan,
             "next_goal": self.goal[il],
             "discount": discount.astype(np.float32),
         }

@@ -167,6 +167,8 @@ def train(
             f"expects {cfg.net.n_frames} x {cfg.net.n_beams}"
         )
     agent = DDPG(cfg.net, cfg.ddpg, seed=cfg.seed)
+    # Minibatches come as the conv's patches, built by the buffer's kernel (no im2col copy).
+    conv = (cfg.net.conv_kernel, cfg.net.conv_stride)
     buffer = ReplayBuffer(
         cfg.buffer_size,
         geom.n_frames,
@@ -352,7 +354,7 @@ def train(
                 and c.step % cfg.update_every == 0
             ):
                 for _ in range(cfg.updates_per_round):
-                    batch = buffer.sample(cfg.batch_size, cfg.ddpg.gamma, cfg.n_step)
+                    batch = buffer.sample(cfg.batch_size, cfg.ddpg.gamma, cfg.n_step, conv)
                     out = agent.update(
                         Batch.from_numpy(batch),
                         update_actor=c.updates >= cfg.actor_warmup_updates,

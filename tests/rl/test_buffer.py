@@ -210,6 +210,30 @@ def test_sampling_is_seeded():
         np.testing.assert_array_equal(sa[key], sb[key])
 
 
+@pytest.mark.parametrize("kernel, stride", [((4, 16), (4, 8)), ((3, 15), (1, 5)), ((5, 7), (6, 9))])
+def test_patches_equal_im2col_of_the_sampled_histories(kernel, stride):
+    """``sample(..., patches=(kernel, stride))`` writes the conv patches straight from the
+    frames: exactly ``scan_patches`` of the history it stands for (the trainer's path)."""
+    import torch
+
+    from ssw.rl.networks import NetConfig, scan_patches
+
+    buf = ReplayBuffer(2000, seed=3)
+    _fill(buf, np.random.default_rng(6), 12)
+    net = NetConfig(conv_kernel=kernel, conv_stride=stride, pool=(1, 1))
+    k = buf._sample_slots(64)
+    plain = buf.transitions(k, 0.99, 3)
+    pat = buf.transitions(k, 0.99, 3, patches=(kernel, stride))
+    for key in ("scan", "next_scan"):
+        ref = scan_patches(torch.from_numpy(plain[key]), net).numpy()
+        assert pat[key].shape == ref.shape and pat[key].dtype == np.float32
+        np.testing.assert_array_equal(pat[key], ref)
+    for key in ("goal", "action", "reward", "next_goal", "discount"):
+        np.testing.assert_array_equal(pat[key], plain[key])
+    with pytest.raises(ValueError, match="do not fit"):
+        buf.transitions(k, 0.99, 1, patches=((41, 16), (4, 8)))
+
+
 def test_save_load_round_trip(tmp_path):
     buf = ReplayBuffer(300, seed=2)
     _fill(buf, np.random.default_rng(5), 4)
