@@ -2,6 +2,7 @@
 
     python -m train.export_policy runs/ego assets/policies/ego [--which best|last]
                                   [--eval-dir EVAL_RUN] [--robustness-dir SWEEP_RUN]
+                                  [--checkpoint RUN_SNAPSHOT.pt]
 
 Copies RUN/policy_{best,last}.pt to OUT/policy.pt (actor + critic weights + configs) and writes
 OUT/model_card.json and OUT/learning_curve.png. ``--eval-dir`` embeds the summary of an
@@ -28,11 +29,23 @@ if __name__ == "__main__":
     ap.add_argument(
         "--method", help="the policy's method name in those eval runs (default: --name)"
     )
+    ap.add_argument(
+        "--checkpoint",
+        help="export this policy file of the run instead of policy_{best,last}.pt "
+        "(e.g. a mid-run copy of policy_last.pt)",
+    )
     a = ap.parse_args()
     try:
         print(
             export_policy(
-                a.run_dir, a.out_dir, a.which, a.name, a.eval_dir, a.robustness_dir, a.method
+                a.run_dir,
+                a.out_dir,
+                a.which,
+                a.name,
+                a.eval_dir,
+                a.robustness_dir,
+                a.method,
+                a.checkpoint,
             )
         )
     except (ValueError, OSError) as e:

@@ -225,15 +225,18 @@ def export_policy(
     eval_dir: str | os.PathLike[str] | None = None,
     robustness_dir: str | os.PathLike[str] | None = None,
     method: str | None = None,
+    checkpoint: str | os.PathLike[str] | None = None,
 ) -> Path:
     """Copy the run's policy_{which}.pt to out_dir/policy.pt and write its model card.
+    ``checkpoint``: export this policy file of the run instead (e.g. a copy of policy_last.pt
+    taken mid-run and chosen on the validation suites); the card's curve is still the run's.
     ``eval_dir``: an ``ssw eval`` run on the test seeds to embed (its summary.csv);
     ``robustness_dir``: an ``ssw eval --perturb-sweep`` run, embedded per perturbation for
     ``method`` (the method name in that run; default: the card's name)."""
     run = Path(run_dir)
     if which not in ("best", "last"):
         raise ValueError(f"which must be 'best' or 'last', got {which!r}")
-    src = run / f"policy_{which}.pt"
+    src = Path(checkpoint) if checkpoint is not None else run / f"policy_{which}.pt"
     ckpt = load_checkpoint(src, kind="policy")
     try:
         progress = json.loads((run / "progress.json").read_text(encoding="utf-8"))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -100,6 +101,17 @@ def test_run_directory_and_export(tmp_path):
         "goal": np.array([3, 0.5, 0, 0], np.float32),
     }
     assert pol.act(obs).shape == (2,)
+    # a chosen snapshot of the run (here a copy of its best policy) instead of best / last
+    snap = tmp_path / "snap_at_best.pt"
+    shutil.copyfile(run / "policy_best.pt", snap)
+    export_policy(run, tmp_path / "assets" / "snap", "last", checkpoint=snap)
+    card = json.loads((tmp_path / "assets" / "snap" / "model_card.json").read_text())
+    best = load_checkpoint(run / "policy_best.pt")
+    assert card["source"] == str(snap)
+    assert card["checkpoint_env_steps"] == best["meta"]["env_steps"]
+    with pytest.raises((OSError, ValueError), match="missing.pt"):
+        export_policy(run, tmp_path / "assets" / "x", checkpoint=tmp_path / "missing.pt")
+    assert not (tmp_path / "assets" / "x").exists()
     with pytest.raises(ValueError, match="use --resume"):
         train(cfg, run, progress=False)
 
