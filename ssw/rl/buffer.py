@@ -286,18 +286,23 @@ class ReplayBuffer:
     def history(self, end_slot: np.ndarray, start_slot: np.ndarray) -> np.ndarray:
         """Calibrated o_m (B, n_frames, n_beams) float32 [m] of the histories ending at global
         slots ``end_slot`` (see ``_frame_index``)."""
+        src = self._gather_source(end_slot, start_slot)
+        out = np.empty((len(src[3]), self.n_frames, self.n_beams), dtype=np.float32)
+        _gather_calibrated(*src, out)
+        return out
+
+    def _gather_source(self, end_slot: np.ndarray, start_slot: np.ndarray) -> tuple:
+        """The gather kernels' leading arguments: frame codes, headings, decode table, flat
+        frame indices (B, n_frames), beam step [rad], max range [m]."""
         flat = self._frame_index(np.asarray(end_slot), np.asarray(start_slot))
-        out = np.empty((len(flat), self.n_frames, self.n_beams), dtype=np.float32)
-        _gather_calibrated(
+        return (
             self.frames.reshape(-1, self.n_beams),
             self.headings.reshape(-1),
             self._table,
             flat,
             self.beam_step_rad,
             self.max_range,
-            out,
         )
-        return out
 
     def history_patches(
         self,
@@ -317,22 +322,10 @@ class ReplayBuffer:
                 f"conv kernel {kernel} / stride {stride} do not fit ({self.n_frames}, "
                 f"{self.n_beams}) histories"
             )
-        flat = self._frame_index(np.asarray(end_slot), np.asarray(start_slot))
-        out = np.empty((len(flat), t_out, n_out, kt * kb), dtype=np.float32)
-        _gather_patches(
-            self.frames.reshape(-1, self.n_beams),
-            self.headings.reshape(-1),
-            self._table,
-            flat,
-            self.beam_step_rad,
-            self.max_range,
-            kt,
-            kb,
-            st,
-            sb,
-            np.empty(self.n_beams, dtype=np.float32),
-            out,
-        )
+        src = self._gather_source(end_slot, start_slot)
+        out = np.empty((len(src[3]), t_out, n_out, kt * kb), dtype=np.float32)
+        row = np.empty(self.n_beams, dtype=np.float32)
+        _gather_patches(*src, kt, kb, st, sb, row, out)
         return out
 
     def stored_frames(self, slot: int) -> np.ndarray:
