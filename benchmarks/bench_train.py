@@ -110,6 +110,7 @@ def main() -> None:
     net = NetConfig(conv_channels=args.conv_channels, trunk_dim=args.trunk_dim)
     buf = ReplayBuffer(100_000, seed=0)
     fill(buf, 20_000, np.random.default_rng(0))
+    buf.parallel = args.threads > 1  # as the trainer does
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch {args.batch}")
     print(
         f"replay: {buf.nbytes / buf.capacity:.0f} B per transition of capacity "

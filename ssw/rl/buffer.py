@@ -41,7 +41,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ssw.rl.checkpoint import current_umask
 
@@ -105,8 +105,8 @@ def _gather_calibrated(codes, heads, table, idx, beam_step_rad, max_range, out):
 
 
 @njit(cache=True)
-def _gather_patches(
-    codes, heads, table, idx, beam_step_rad, max_range, kt, kb, st, sb, row, out
+def _patches_of(
+    codes, heads, table, idx, b, beam_step_rad, mr, kt, kb, st, sb, row, out
 ):  # pragma: no cover
     """out[b] (T', N', kt * kb) = the convolution's patches (``ssw.rl.networks.scan_patches``)
     of the calibrated history of flat frames idx[b], written straight from the frames.
@@ -116,21 +116,39 @@ def _gather_patches(
     a one-thread DDPG update, twice per update), this writes each row's patches as it
     calibrates it. ``row`` is scratch (n_beams,) float32.
     """
-    n_batch, n_frames = idx.shape
+    n_frames = idx.shape[1]
     t_out, n_out = out.shape[1], out.shape[2]
+    ref = heads[idx[b, n_frames - 1]]
+    for t in range(t_out):
+        for k in range(kt):
+            _calibrated_row(codes, heads, table, idx[b, t * st + k], ref, beam_step_rad, mr, row)
+            o = k * kb
+            for j in range(n_out):
+                j0 = j * sb
+                for c in range(kb):
+                    out[b, t, j, o + c] = row[j0 + c]
+
+
+@njit(cache=True)
+def _gather_patches(
+    codes, heads, table, idx, beam_step_rad, max_range, kt, kb, st, sb, rows, out
+):  # pragma: no cover
+    """``_patches_of`` for every batch item, serially (``rows``: (1, n_beams) scratch)."""
     mr = np.float32(max_range)
-    for b in range(n_batch):
-        ref = heads[idx[b, n_frames - 1]]
-        for t in range(t_out):
-            for k in range(kt):
-                _calibrated_row(
-                    codes, heads, table, idx[b, t * st + k], ref, beam_step_rad, mr, row
-                )
-                for j in range(n_out):
-                    o = k * kb
-                    j0 = j * sb
-                    for c in range(kb):
-                        out[b, t, j, o + c] = row[j0 + c]
+    for b in range(idx.shape[0]):
+        _patches_of(codes, heads, table, idx, b, beam_step_rad, mr, kt, kb, st, sb, rows[0], out)
+
+
+@njit(cache=True, parallel=True)
+def _gather_patches_parallel(
+    codes, heads, table, idx, beam_step_rad, max_range, kt, kb, st, sb, rows, out
+):  # pragma: no cover
+    """``_patches_of`` for every batch item on numba's threads (``rows``: (B, n_beams)
+    scratch). Only for a learner that has the machine to itself (``ReplayBuffer.parallel``):
+    beside another busy process the threads contend (see ``_gather_calibrated``)."""
+    mr = np.float32(max_range)
+    for b in prange(idx.shape[0]):
+        _patches_of(codes, heads, table, idx, b, beam_step_rad, mr, kt, kb, st, sb, rows[b], out)
 
 
 class ReplayBuffer:
@@ -171,6 +189,9 @@ class ReplayBuffer:
         self._episode: int | None = None  # reset slot of the open episode, None if none open
         self.rng = np.random.default_rng(seed)
         self._table = decode_table(self.max_range)
+        #: Build sampled patches on numba's threads (same numbers; for a learner that has the
+        #: machine to itself, e.g. the trainer with num_threads > 1).
+        self.parallel = False
 
     # ------------------------------------------------------------------ sizes
     _ARRAYS = (
@@ -324,8 +345,12 @@ class ReplayBuffer:
             )
         src = self._gather_source(end_slot, start_slot)
         out = np.empty((len(src[3]), t_out, n_out, kt * kb), dtype=np.float32)
-        row = np.empty(self.n_beams, dtype=np.float32)
-        _gather_patches(*src, kt, kb, st, sb, row, out)
+        if self.parallel:
+            rows = np.empty((len(out), self.n_beams), dtype=np.float32)
+            _gather_patches_parallel(*src, kt, kb, st, sb, rows, out)
+        else:
+            rows = np.empty((1, self.n_beams), dtype=np.float32)
+            _gather_patches(*src, kt, kb, st, sb, rows, out)
         return out
 
     def stored_frames(self, slot: int) -> np.ndarray:

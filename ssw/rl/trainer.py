@@ -222,6 +222,8 @@ def train(
     frames, heads = step_frames(env, geom)
     buffer.add_reset(frames, heads, obs["goal"])
     noise.reset()
+    # A run given several torch threads has the machine to itself: sample on several too.
+    buffer.parallel = cfg.num_threads > 1
 
     from torch.utils.tensorboard import SummaryWriter
     from tqdm import tqdm

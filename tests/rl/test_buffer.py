@@ -210,8 +210,9 @@ def test_sampling_is_seeded():
         np.testing.assert_array_equal(sa[key], sb[key])
 
 
+@pytest.mark.parametrize("parallel", [False, True])
 @pytest.mark.parametrize("kernel, stride", [((4, 16), (4, 8)), ((3, 15), (1, 5)), ((5, 7), (6, 9))])
-def test_patches_equal_im2col_of_the_sampled_histories(kernel, stride):
+def test_patches_equal_im2col_of_the_sampled_histories(kernel, stride, parallel):
     """``sample(..., patches=(kernel, stride))`` writes the conv patches straight from the
     frames: exactly ``scan_patches`` of the history it stands for (the trainer's path)."""
     import torch
@@ -220,6 +221,7 @@ def test_patches_equal_im2col_of_the_sampled_histories(kernel, stride):
 
     buf = ReplayBuffer(2000, seed=3)
     _fill(buf, np.random.default_rng(6), 12)
+    buf.parallel = parallel
     net = NetConfig(conv_kernel=kernel, conv_stride=stride, pool=(1, 1))
     k = buf._sample_slots(64)
     plain = buf.transitions(k, 0.99, 3)
