@@ -28,7 +28,30 @@ class EmptyConfig:
     dt: float = 0.05
     """Control step [s]."""
     max_tries: int = 200
-    """Draws of (start, direction) for the drawn distance before giving up."""
+    """Draws of (start, direction) for the drawn distance before the exact fallback."""
+
+
+def _fitting_segment(
+    rng: np.random.Generator, dist: float, inner: float
+) -> tuple[float, float, float, float]:
+    """(sx, sy, gx, gy): a start-goal segment of length ``dist`` inside [-inner, inner]^2,
+    drawn without rejection of the start: a direction whose extent fits (rejection over the
+    direction only, then a diagonal), and the start uniform where the segment fits."""
+    span = 2.0 * inner
+    for _ in range(1000):
+        phi = uniform(rng, -math.pi, math.pi)
+        dx, dy = dist * math.cos(phi), dist * math.sin(phi)
+        if abs(dx) <= span and abs(dy) <= span:
+            break
+    else:  # dist is near the diagonal: only the diagonals fit
+        phi = math.pi / 4 + 0.5 * math.pi * int(rng.integers(4))
+        dx, dy = dist * math.cos(phi), dist * math.sin(phi)
+    sx = uniform(rng, max(-inner, -inner - dx), min(inner, inner - dx))
+    sy = uniform(rng, max(-inner, -inner - dy), min(inner, inner - dy))
+    gx, gy = min(max(sx + dx, -inner), inner), min(max(sy + dy, -inner), inner)
+    if not math.isclose(math.hypot(gx - sx, gy - sy), dist, rel_tol=1e-6):
+        raise GeneratorError(f"empty: no goal {dist:.2f} m away fits a {span:g} m room")
+    return sx, sy, gx, gy
 
 
 def generate(cfg: EmptyConfig, rng: np.random.Generator) -> Scene:
@@ -47,8 +70,8 @@ def generate(cfg: EmptyConfig, rng: np.random.Generator) -> Scene:
         gx, gy = sx + dist * math.cos(phi), sy + dist * math.sin(phi)
         if abs(gx) <= inner and abs(gy) <= inner:
             break
-    else:
-        raise GeneratorError(f"empty: no goal {dist:.2f} m away fits in {cfg.max_tries} tries")
+    else:  # a long goal in a small room (6 m room, 5.8 m goal: a few % of draws fit)
+        sx, sy, gx, gy = _fitting_segment(rng, dist, inner)
     heading = uniform(rng, -math.pi, math.pi)
     return Scene(
         robot=RobotSpec(start=(sx, sy, heading), goal=(gx, gy)),

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ssw.scenarios import combined, crowd, empty, mapless
-from ssw.scenarios.common import check_range, choice, integer, uniform
+from ssw.scenarios.common import GeneratorError, check_range, choice, integer, uniform
 from ssw.scene import Scene
 
 KINDS = ("empty", "mapless", "crowd", "combined")
@@ -87,8 +87,27 @@ def _crowd_cfg(cfg: TrainConfig, rng: np.random.Generator, n_max: int) -> crowd.
     )
 
 
+#: Draws of the mixture before a generator failure is passed on.
+MAX_DRAWS = 10
+
+
 def generate(cfg: TrainConfig, rng: np.random.Generator) -> Scene:
-    """One scene of the training mixture (see the module doc)."""
+    """One scene of the training mixture (see the module doc).
+
+    A draw that its generator cannot realise (``GeneratorError``, e.g. a crowd that does not
+    fit) is replaced by the next draw from the same rng: a training run must not die of one
+    unlucky scene (one did, after 3 h: an empty-room goal that did not fit). Scenes that were
+    realised are unchanged by this (same rng stream)."""
+    for attempt in range(MAX_DRAWS):
+        try:
+            return _draw(cfg, rng)
+        except GeneratorError:
+            if attempt == MAX_DRAWS - 1:
+                raise
+    raise AssertionError("unreachable")
+
+
+def _draw(cfg: TrainConfig, rng: np.random.Generator) -> Scene:
     check_range("n_pedestrians", cfg.n_pedestrians_min, cfg.n_pedestrians_max, ge=0)
     check_range("combined_n_pedestrians", cfg.n_pedestrians_min, cfg.combined_n_pedestrians_max)
     weights = (cfg.p_empty, cfg.p_mapless, cfg.p_crowd, cfg.p_combined)

@@ -72,6 +72,49 @@ def test_empty_room():
     assert len({int((h + math.pi) // (math.pi / 2)) for h in headings}) == 4
 
 
+def test_empty_room_fits_a_long_goal_in_a_small_room():
+    """A 5.8-6 m goal in a 6 m room (5 m inside the margins): most random (start, direction)
+    draws do not fit; the generator still returns one, of the drawn length, inside the room
+    (the training mixture's rooms go down to 6 m: a 3 h run died of this draw)."""
+    from ssw.scenarios.empty import EmptyConfig, generate
+
+    cfg = EmptyConfig(room_size_m=6.0, goal_min_m=5.8, goal_max_m=6.0, max_tries=200)
+    for seed in range(200):
+        sc = generate(cfg, np.random.default_rng(seed))
+        (sx, sy, _), (gx, gy) = sc.robot.start, sc.robot.goal
+        assert 5.8 - 1e-9 <= math.hypot(gx - sx, gy - sy) <= 6.0 + 1e-9
+        assert max(abs(sx), abs(sy), abs(gx), abs(gy)) <= 2.5 + 1e-9
+    # the diagonal only: 2 sqrt(2) * 2.5 = 7.07 m
+    long = EmptyConfig(room_size_m=6.0, goal_min_m=7.0, goal_max_m=7.07)
+    sc = generate(long, np.random.default_rng(1))
+    assert math.dist(sc.robot.start[:2], sc.robot.goal) >= 7.0
+
+
+def test_train_mixture_redraws_a_scene_its_generator_cannot_realise(monkeypatch):
+    import ssw.scenarios.train as train
+    from ssw.scenarios.common import GeneratorError
+
+    real = train._draw
+    calls = []
+
+    def flaky(cfg, rng):
+        calls.append(1)
+        if len(calls) == 1:
+            raise GeneratorError("no fit")
+        return real(cfg, rng)
+
+    monkeypatch.setattr(train, "_draw", flaky)
+    sc = train.generate(train.TrainConfig(), np.random.default_rng(0))
+    assert len(calls) == 2 and sc.name.startswith("train/")
+
+    def never(cfg, rng):
+        raise GeneratorError("no fit")
+
+    monkeypatch.setattr(train, "_draw", never)
+    with pytest.raises(GeneratorError, match="no fit"):
+        train.generate(train.TrainConfig(), np.random.default_rng(0))
+
+
 def test_mapless_maps_are_varied():
     counts = Counter()
     n_solid = []
