@@ -1,11 +1,11 @@
 """DDPG learner speed: replay sampling + update (actor + critic + targets), batch 128.
 
 Prints updates/s on ``--threads`` torch threads (the issue's target: >= 100 updates/s on 2
-cores), split into sampling (numba, serial: gather + calibrate the 40-frame histories of o and
-o') and the update itself, and the same for the textbook update that recomputes the critic's
-trunk for the actor loss, and with scan batches that the update turns into conv patches itself
-(torch's im2col) instead of the patches the buffer writes. The buffer is filled with synthetic frames (the learner's cost does not depend
-on their content). Optionally (``--env``) also times env steps/s of ``ssw/Train-v0``.
+cores), split into sampling (numba, on numba's threads when --threads > 1, as the trainer:
+gather + calibrate the 40-frame histories of o and o' into the conv's patches) and the update
+itself; also for the textbook update that recomputes the critic's trunk for the actor loss,
+and for scan batches that the update turns into patches itself (torch's im2col). The buffer
+is filled with synthetic frames (the learner's cost does not depend on their content). Optionally (``--env``) also times env steps/s of ``ssw/Train-v0``.
 
     python benchmarks/bench_train.py [--threads 2] [--updates 200] [--env]
                                      [--conv-channels 16] [--trunk-dim 128]

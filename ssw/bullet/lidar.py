@@ -133,11 +133,11 @@ class Hokuyo:
         o = self.origin(base_pos, base_R)
         np.matmul(self._near, base_R.T, out=self._from)
         self._from += o
-        np.matmul(self._far, base_R.T, out=self._to)
-        self._to += o
         yaw = math.atan2(base_R[1, 0], base_R[0, 0])
         reach = self._reach(o, yaw) if self.predict else None
         if reach is None:
+            np.matmul(self._far, base_R.T, out=self._to)
+            self._to += o
             frac = _cast_fractions(self.client, self.threads, self._from, self._to)
             # A miss reports hit fraction 1.0 exactly: it reads range_max without a test.
             np.multiply(frac, self._range - self.start_m, out=out)
@@ -155,7 +155,9 @@ class Hokuyo:
                 r0 = reach[again] - _OVERLAP_M
                 frm = wd[again] * r0[:, None]
                 frm += o
-                f2 = _cast_fractions(self.client, self.threads, frm, self._to[again])
+                to = wd[again] * self._range
+                to += o
+                f2 = _cast_fractions(self.client, self.threads, frm, to)
                 out[again] = r0 + f2 * (self._range - r0)
         if self.predict:
             if self._prev is None:

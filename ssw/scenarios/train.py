@@ -98,13 +98,12 @@ def generate(cfg: TrainConfig, rng: np.random.Generator) -> Scene:
     fit) is replaced by the next draw from the same rng: a training run must not die of one
     unlucky scene (one did, after 3 h: an empty-room goal that did not fit). Scenes that were
     realised are unchanged by this (same rng stream)."""
-    for attempt in range(MAX_DRAWS):
+    for _ in range(MAX_DRAWS - 1):
         try:
             return _draw(cfg, rng)
         except GeneratorError:
-            if attempt == MAX_DRAWS - 1:
-                raise
-    raise AssertionError("unreachable")
+            continue
+    return _draw(cfg, rng)  # the last draw's failure is passed on
 
 
 def _draw(cfg: TrainConfig, rng: np.random.Generator) -> Scene:
