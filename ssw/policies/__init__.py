@@ -21,6 +21,7 @@ _REGISTRY: dict[str, tuple[str, str, str | None]] = {
     "dwa": ("ssw.policies.dwa", "DWAPolicy", None),
     "cadrl": ("ssw.policies.cadrl", "CADRLPolicy", "cadrl"),
     "straight": ("ssw.policies.straight", "StraightPolicy", None),
+    "oracle": ("ssw.policies.oracle", "ClairvoyantPolicy", None),
 }
 POLICY_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 

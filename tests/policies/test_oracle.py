@@ -1,0 +1,103 @@
+"""ClairvoyantPolicy ("oracle"): exact foresight of the pedestrians, beam search over commands."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ssw.envs  # noqa: F401
+from ssw.policies import make_policy
+from ssw.policies.base import Policy
+from ssw.policies.oracle import ClairvoyantPolicy
+from ssw.policies.straight import StraightPolicy
+from ssw.scenarios import generate
+from ssw.scene import PedestrianSpec, RobotSpec, Scene
+
+from .conftest import env_episode, wall_scene
+
+
+def crossing_scene() -> Scene:
+    """A pedestrian crosses the straight line to the goal just as the robot gets there."""
+    ped = PedestrianSpec(start=(2.0, -2.5), waypoints=((2.0, 4.0),), radius=0.3, pref_speed=1.5)
+    return Scene(
+        robot=RobotSpec(start=(0.0, 0.0, 0.0), goal=(6.0, 0.0)),
+        pedestrians=(ped,),
+        time_limit_s=15.0,
+        name="crossing-one",
+    )
+
+
+def test_by_name_and_protocol():
+    pol = make_policy("oracle")
+    assert isinstance(pol, ClairvoyantPolicy) and isinstance(pol, Policy)
+    assert pol.name == "oracle" and pol.privileged is True
+
+
+def test_foresight_is_exact():
+    """The pedestrians it predicts at reset are where the 2D world puts them, step by step."""
+    scene = generate("crowd", 5_000_123, {"scenario": "random", "n_pedestrians": 12})
+    env = gym.make("ssw/Crowd-v0", action_mode="vw")
+    env.reset(seed=0, options={"scene": scene})
+    base = env.unwrapped
+    pol = ClairvoyantPolicy()
+    pol.reset({"scene": scene, "robot": base.robot, "dt": scene.dt})
+    worst = 0.0
+    for k in range(1, 41):
+        env.step(np.array([0.0, 0.0], dtype=np.float32))  # pedestrians ignore the robot anyway
+        s = base.state
+        assert pol.ped_act[2 * k].tolist() == s.ped_active.tolist()
+        worst = max(worst, float(np.abs(pol.ped_pos[2 * k] - s.ped_pos).max()))
+    assert worst == 0.0
+
+
+def test_passes_a_crossing_pedestrian_that_the_straight_policy_hits():
+    scene = crossing_scene()
+    env = gym.make("ssw/Crowd-v0", action_mode="vw")
+    env.reset(seed=0, options={"scene": scene})
+
+    def run(policy):
+        obs, info = env.reset(seed=0, options={"scene": scene})
+        base = env.unwrapped
+        policy.reset({"scene": scene, "robot": base.robot, "dt": scene.dt})
+        while True:
+            o = {**obs, "raw_scan": info["raw_scan"], "state": base.state}
+            obs, _, term, trunc, info = env.step(np.asarray(policy.act(o), dtype=np.float32))
+            if term or trunc:
+                return info["outcome"], float(base.state.t), base.state
+
+    assert run(StraightPolicy())[0] == "collision"
+    outcome, t, _ = run(ClairvoyantPolicy())
+    assert outcome == "reached" and t < 6.0  # 6 m at <= 2 m/s: 3 s plus the detour
+
+
+def test_goes_through_a_gap_in_a_wall():
+    env = gym.make("ssw/Empty-v0", action_mode="vw")
+    scene = wall_scene(2.0, (-0.2, 1.2), goal=(4.0, 0.0))
+    obs, info = env.reset(seed=0, options={"scene": scene})
+    base = env.unwrapped
+    pol = ClairvoyantPolicy()
+    pol.reset({"scene": scene, "robot": base.robot, "dt": scene.dt})
+    while True:
+        o = {**obs, "raw_scan": info["raw_scan"], "state": base.state}
+        obs, _, term, trunc, info = env.step(np.asarray(pol.act(o), dtype=np.float32))
+        if term or trunc:
+            break
+    assert info["outcome"] == "reached"
+
+
+def test_bad_use_fails_clearly():
+    with pytest.raises(ValueError, match="bad settings"):
+        ClairvoyantPolicy(beam=0)
+    with pytest.raises(RuntimeError, match="before reset"):
+        ClairvoyantPolicy().act({})
+    pol = ClairvoyantPolicy()
+    pol.reset({"scene": crossing_scene(), "dt": 0.05})
+    with pytest.raises(ValueError, match="privileged"):
+        pol.act({"goal": np.zeros(4)})
+
+
+def test_env_episode_helper_runs_it():
+    env = gym.make("ssw/Empty-v0", action_mode="vw")
+    outcome, poses, t = env_episode(env, ClairvoyantPolicy(), 3)
+    assert outcome == "reached" and len(poses) > 2
