@@ -7,7 +7,8 @@ episode (the same ``ssw.crowd.Crowd``, stepped per laser frame as ``ssw.sim2d`` 
 stores every pedestrian's position. At each control step it then searches the robot's commands
 over a receding horizon against those exact future positions and the static obstacles:
 
-- controls: v in {0, 0.5, ..., max_v} (never backwards: the paper's action space has v >= 0)
+- controls: v in {0, 0.5, ..., max_v} (never backwards: the paper's action space has v >= 0;
+  ``reverse_mps`` > 0 adds -reverse_mps and -reverse_mps / 2, to study that choice)
   x omega in a symmetric set up to max_w; each child follows the 2D sim's kinematics (the
   acceleration limits and the exact arc of ``ssw.sim2d.kinematics``);
 - a child is kept only if its footprint keeps ``hard_m`` from every active pedestrian's
@@ -59,8 +60,9 @@ class ClairvoyantPolicy:
         penalty: float = 2.0,
         hard_m: float = 0.01,
         grid_m: float = 0.05,
+        reverse_mps: float = 0.0,
     ) -> None:
-        if horizon_s <= 0 or beam < 1 or n_v < 2 or margin_m < 0 or grid_m <= 0:
+        if horizon_s <= 0 or beam < 1 or n_v < 2 or margin_m < 0 or grid_m <= 0 or reverse_mps < 0:
             raise ValueError(
                 f"ClairvoyantPolicy: bad settings horizon_s={horizon_s}, beam={beam}, "
                 f"n_v={n_v}, margin_m={margin_m}, grid_m={grid_m}"
@@ -74,6 +76,7 @@ class ClairvoyantPolicy:
         self.penalty = float(penalty)
         self.hard_m = float(hard_m)
         self.grid_m = float(grid_m)
+        self.reverse_mps = float(reverse_mps)
         self._scene = None
 
     # ------------------------------------------------------------------ episode
@@ -105,7 +108,10 @@ class ClairvoyantPolicy:
                 crowd.step(self.dt / _FRAMES)
                 self.ped_pos[f], self.ped_act[f] = crowd.positions, crowd.active
         self._static_grid(scene)
-        cmds = [(v, w) for v in np.linspace(0.0, robot.max_v, self.n_v) for w in self.omegas]
+        speeds = list(np.linspace(0.0, robot.max_v, self.n_v))
+        if self.reverse_mps > 0:  # a study of the action space, not the paper's (v >= 0)
+            speeds = [-self.reverse_mps, -0.5 * self.reverse_mps, *speeds]
+        cmds = [(v, w) for v in speeds for w in self.omegas]
         self._cmd = np.array(cmds, dtype=float)  # (C, 2)
 
     def _static_grid(self, scene: Any) -> None:
