@@ -89,6 +89,8 @@ def test_goes_through_a_gap_in_a_wall():
 def test_bad_use_fails_clearly():
     with pytest.raises(ValueError, match="bad settings"):
         ClairvoyantPolicy(beam=0)
+    with pytest.raises(ValueError, match="bad settings"):
+        ClairvoyantPolicy(reverse_mps=-1.0)
     with pytest.raises(RuntimeError, match="before reset"):
         ClairvoyantPolicy().act({})
     pol = ClairvoyantPolicy()
@@ -101,3 +103,12 @@ def test_env_episode_helper_runs_it():
     env = gym.make("ssw/Empty-v0", action_mode="vw")
     outcome, poses, t = env_episode(env, ClairvoyantPolicy(), 3)
     assert outcome == "reached" and len(poses) > 2
+
+
+def test_commands_are_forward_only_unless_reverse_is_asked_for():
+    scene = crossing_scene()
+    fwd, rev = ClairvoyantPolicy(), ClairvoyantPolicy(reverse_mps=1.0)
+    for pol in (fwd, rev):
+        pol.reset({"scene": scene, "dt": scene.dt})
+    assert fwd._cmd[:, 0].min() == 0.0 and fwd._cmd[:, 0].max() == 2.0
+    assert sorted(set(rev._cmd[:, 0]) - set(fwd._cmd[:, 0])) == [-1.0, -0.5]
