@@ -28,6 +28,18 @@ def crossing_scene() -> Scene:
     )
 
 
+def run_scene(env, policy, scene: Scene) -> tuple[str, float]:
+    """One closed-loop episode of ``policy`` on ``scene``: (outcome, time [s])."""
+    obs, info = env.reset(seed=0, options={"scene": scene})
+    base = env.unwrapped
+    policy.reset({"scene": scene, "robot": base.robot, "dt": scene.dt})
+    while True:
+        o = {**obs, "raw_scan": info["raw_scan"], "state": base.state}
+        obs, _, term, trunc, info = env.step(np.asarray(policy.act(o), dtype=np.float32))
+        if term or trunc:
+            return info["outcome"], float(base.state.t)
+
+
 def test_by_name_and_protocol():
     pol = make_policy("oracle")
     assert isinstance(pol, ClairvoyantPolicy) and isinstance(pol, Policy)
@@ -54,36 +66,15 @@ def test_foresight_is_exact():
 def test_passes_a_crossing_pedestrian_that_the_straight_policy_hits():
     scene = crossing_scene()
     env = gym.make("ssw/Crowd-v0", action_mode="vw")
-    env.reset(seed=0, options={"scene": scene})
-
-    def run(policy):
-        obs, info = env.reset(seed=0, options={"scene": scene})
-        base = env.unwrapped
-        policy.reset({"scene": scene, "robot": base.robot, "dt": scene.dt})
-        while True:
-            o = {**obs, "raw_scan": info["raw_scan"], "state": base.state}
-            obs, _, term, trunc, info = env.step(np.asarray(policy.act(o), dtype=np.float32))
-            if term or trunc:
-                return info["outcome"], float(base.state.t), base.state
-
-    assert run(StraightPolicy())[0] == "collision"
-    outcome, t, _ = run(ClairvoyantPolicy())
+    assert run_scene(env, StraightPolicy(), scene)[0] == "collision"
+    outcome, t = run_scene(env, ClairvoyantPolicy(), scene)
     assert outcome == "reached" and t < 6.0  # 6 m at <= 2 m/s: 3 s plus the detour
 
 
 def test_goes_through_a_gap_in_a_wall():
     env = gym.make("ssw/Empty-v0", action_mode="vw")
     scene = wall_scene(2.0, (-0.2, 1.2), goal=(4.0, 0.0))
-    obs, info = env.reset(seed=0, options={"scene": scene})
-    base = env.unwrapped
-    pol = ClairvoyantPolicy()
-    pol.reset({"scene": scene, "robot": base.robot, "dt": scene.dt})
-    while True:
-        o = {**obs, "raw_scan": info["raw_scan"], "state": base.state}
-        obs, _, term, trunc, info = env.step(np.asarray(pol.act(o), dtype=np.float32))
-        if term or trunc:
-            break
-    assert info["outcome"] == "reached"
+    assert run_scene(env, ClairvoyantPolicy(), scene)[0] == "reached"
 
 
 def test_bad_use_fails_clearly():
