@@ -21,8 +21,9 @@ over a receding horizon against those exact future positions and the static obst
   the search (the earliest arrival wins); otherwise the first command whose branches stay safe
   longest (up to ``horizon_s``), nearest the goal among those, is sent.
 
-Privileged (needs ``obs["state"]`` for the true pose and the scene at ``reset``), 2D sim only:
-its prediction is exact there and only approximate in the PyBullet world. A beam search is not
+Privileged (needs ``obs["state"]`` for the true pose and the scene at ``reset``). The
+pedestrians' future is exact in both worlds (both step the same crowd per laser frame); the
+robot's motion model is the 2D sim's, so in the PyBullet world the plan is approximate. A beam search is not
 complete, so its success rate is a lower bound on what perfect foresight allows, not the
 bound itself.
 """
@@ -38,9 +39,12 @@ from numba import njit
 
 from ssw.robot import RobotModel, jackal
 from ssw.sim2d.collision import static_clearance
+from ssw.sim2d.laser import LaserConfig
 
-#: Laser frames per control step in the 2D sim (40 Hz laser, 20 Hz control).
-_FRAMES = 2
+#: Laser frames per control step (40 Hz laser, 20 Hz control): where the worlds test collisions.
+_FRAMES = LaserConfig().frames_per_step
+#: Cells between a grid point and the true position, at most (half a cell's diagonal, 0.7071).
+_HALF_DIAG = 0.71
 
 
 class ClairvoyantPolicy:
@@ -62,10 +66,19 @@ class ClairvoyantPolicy:
         grid_m: float = 0.05,
         reverse_mps: float = 0.0,
     ) -> None:
-        if horizon_s <= 0 or beam < 1 or n_v < 2 or margin_m < 0 or grid_m <= 0 or reverse_mps < 0:
+        if (
+            horizon_s <= 0
+            or beam < 1
+            or per_command < 0
+            or n_v < 2
+            or margin_m < 0
+            or grid_m <= 0
+            or reverse_mps < 0
+        ):
             raise ValueError(
                 f"ClairvoyantPolicy: bad settings horizon_s={horizon_s}, beam={beam}, "
-                f"n_v={n_v}, margin_m={margin_m}, grid_m={grid_m}"
+                f"per_command={per_command}, n_v={n_v}, margin_m={margin_m}, grid_m={grid_m}, "
+                f"reverse_mps={reverse_mps}"
             )
         self.horizon_s = float(horizon_s)
         self.beam = int(beam)
@@ -119,9 +132,8 @@ class ClairvoyantPolicy:
         from ssw.geometry.raycast import PackedObstacles
         from ssw.geometry.shapes import StaticMap
 
-        self._grid = None
+        self._grid = np.zeros((0, 0))  # empty: no obstacles
         self._field = None
-        self._grid_or_empty = np.zeros((0, 0))
         self._g0 = np.zeros(2)
         if not scene.obstacles:
             return
@@ -143,21 +155,19 @@ class ClairvoyantPolicy:
             packed.poly_start,
         )
         self._grid = g
-        self._grid_or_empty = g
         # Distance to the goal around the obstacles (Dijkstra on the grid's free cells): the
         # beam's score, so that it heads for a gap instead of stalling in front of a wall.
-        free = g - 0.71 * self.grid_m >= self.hard_m + self.margin_m / 2
+        free = g - _HALF_DIAG * self.grid_m >= self.hard_m + self.margin_m / 2
         gi, gj = (int(v) for v in np.rint((self.goal - self._g0) / self.grid_m))
-        self._field = None
         if 0 <= gi < nx and 0 <= gj < ny:
             free[gi, gj] = True
             self._field = _grid_dijkstra(free, gi, gj, self.grid_m)
 
-    def _goal_dist(self, xy: np.ndarray) -> np.ndarray:
-        """Distance [m] to the goal: around the obstacles where the field knows it (cells
-        cut off from the goal and points off the grid: straight-line distance + 100 m)."""
-        euclid = np.hypot(xy[:, 0] - self.goal[0], xy[:, 1] - self.goal[1])
-        if self._grid is None or self._field is None:
+    def _goal_dist(self, xy: np.ndarray, euclid: np.ndarray) -> np.ndarray:
+        """Distance [m] to the goal from ``xy`` (n, 2) with straight-line distances ``euclid``:
+        around the obstacles where the field knows it (cells cut off from the goal and points
+        off the grid: straight-line distance + 100 m)."""
+        if self._field is None:
             return euclid
         ij = np.rint((xy - self._g0) / self.grid_m).astype(np.int64)
         nx, ny = self._field.shape
@@ -201,7 +211,7 @@ class ClairvoyantPolicy:
                 self.ped_rad,
                 self.r,
                 f0,
-                self._grid_or_empty,
+                self._grid,
                 self._g0,
                 self.grid_m,
             )
@@ -210,7 +220,7 @@ class ClairvoyantPolicy:
             if len(nxt) == 0:
                 break
             dist = np.hypot(nxt[:, 0] - self.goal[0], nxt[:, 1] - self.goal[1])
-            score = self._goal_dist(nxt[:, :2]) + self.penalty * nxt[:, 6]
+            score = self._goal_dist(nxt[:, :2], dist) + self.penalty * nxt[:, 6]
             if dist.min() <= self.goal_tol:
                 arrived = np.flatnonzero(dist <= self.goal_tol)
                 return C[int(nxt[arrived[np.argmin(score[arrived])], 5])].copy()
@@ -314,7 +324,7 @@ def _children(
                     i = int(np.rint((px - g0[0]) / cell_m))
                     j = int(np.rint((py - g0[1]) / cell_m))
                     if 0 <= i < grid.shape[0] and 0 <= j < grid.shape[1]:
-                        cs = grid[i, j] - 0.71 * cell_m
+                        cs = grid[i, j] - _HALF_DIAG * cell_m
                     else:
                         cs = -np.inf
                     if cs < c:
