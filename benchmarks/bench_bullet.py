@@ -101,11 +101,20 @@ def main() -> int:
     ap.add_argument(
         "--no-predict", action="store_true", help="full-length rays only (BulletConfig.ray_predict)"
     )
+    ap.add_argument(
+        "--wheel-contact",
+        default="sphere",
+        choices=("sphere", "cylinder"),
+        help="tyre contacts (BulletConfig.wheel_contact)",
+    )
     args = ap.parse_args()
     from ssw.bullet import BulletConfig
 
     scene = bench_scene()
-    world = World(config=BulletConfig(ray_threads=args.threads, ray_predict=not args.no_predict))
+    cfg = BulletConfig(
+        ray_threads=args.threads, ray_predict=not args.no_predict, wheel_contact=args.wheel_contact
+    )
+    world = World(config=cfg)
     rng = np.random.default_rng(0)
     world.load(scene, rng)  # warm-up: numba caches, first BVH builds
     loads = []
@@ -146,7 +155,8 @@ def main() -> int:
     frames = 2 * args.chunks * args.chunk
     print(
         f"rays shortened from the previous frame: {'off' if args.no_predict else 'on'}"
-        f" ({world.lidar.recast_beams / frames:.1f} beams per frame cast twice)"
+        f" ({world.lidar.recast_beams / frames:.1f} beams per frame cast twice);"
+        f" tyre contacts: {args.wheel_contact}"
     )
     print(f"target: >= 20x real time; load (full rebuild): {np.median(loads) * 1e3:.1f} ms")
     world.close()

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 from ssw.bullet.errors import BulletWorldError
 from ssw.bullet.pedestrians import BODY_MODES
 
+WHEEL_CONTACTS = ("sphere", "cylinder")
+
 
 @dataclass(frozen=True)
 class BulletConfig:
@@ -16,6 +18,11 @@ class BulletConfig:
     physics_hz: float = 240.0
     """Physics rate [Hz], at least 240; each laser frame (scene.dt / 2) is split into
     ceil(physics_hz * frame time) substeps."""
+    wheel_contact: str = "sphere"
+    """How the tyres touch the floor: 'sphere' (a sphere of the wheel's radius per wheel, the
+    floor only; the wheel cylinders, fixed on the base, meet obstacles and pedestrians:
+    ~10 % faster control steps, see ``ssw.bullet.jackal``) or 'cylinder' (the URDF's
+    cylinders touch everything)."""
     solver_iterations: int = 10
     """Constraint solver iterations per substep."""
     wheel_friction: float = 0.5
@@ -89,6 +96,8 @@ class BulletConfig:
         for name in ("products_of_inertia", "ray_predict"):
             if not isinstance(getattr(self, name), bool):
                 raise bad(name, "must be true or false")
+        if self.wheel_contact not in WHEEL_CONTACTS:
+            raise bad("wheel_contact", f"must be one of {', '.join(WHEEL_CONTACTS)}")
         if self.pedestrian_body not in BODY_MODES:
             raise bad("pedestrian_body", f"must be one of {', '.join(BODY_MODES)}")
         if not 0.0 <= self.contact_tol_m < 0.05:

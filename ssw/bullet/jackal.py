@@ -16,6 +16,18 @@ shapes re-expressed in the lump's frame), and the lumped URDF is loaded with ``l
 collision shape that the laser plane cuts (the Jackal's laser mount box) stays a link of its
 own, so that the base's bounding box stays below the plane and the laser's rays never enter
 the robot's broadphase boxes (see ``ssw.bullet.lidar``).
+
+Sphere tyre contacts (``read_urdf(..., sphere_wheels=True)``, the 3D world's default): in the
+lumped URDF each wheel link's cylinder becomes a sphere of the wheel's radius that touches only
+the floor, and the cylinder itself moves to the base lump (at the wheel's place: a cylinder is
+the same shape at any angle about its axis), where it touches only obstacles and pedestrians.
+Why: Bullet's box-vs-cylinder contact runs GJK/EPA for each of the four tyres in every one of
+the 240 Hz substeps; sphere-vs-box is analytic. Measured on the bench scene (one core, the
+other one training): stepSimulation 0.97 -> 0.66 ms per 0.05 s control step, the control step
+3.05 -> 2.76-2.80 ms. A sphere and a cylinder of one radius touch a flat floor at the same
+point below the axle, so rolling, load and the skid-steer's sideways drag are the cylinder's;
+what the robot bumps into is exactly the URDF's shapes. The base lump no longer touches the
+floor: a robot that tips over sinks through it, which the world reports as the fault it is.
 """
 
 from __future__ import annotations
@@ -42,6 +54,8 @@ from ssw.robot import RobotModel
 #: culled in the broadphase, for free. (rayTestBatch's collisionFilterMask is applied only
 #: after the narrow phase: it filters results, it saves no work.)
 GROUP_RAY, GROUP_ROBOT, GROUP_STATIC, GROUP_PEDESTRIAN, GROUP_FLOOR = 1, 2, 4, 8, 16
+#: Group of the sphere tyre contacts (module docstring): they touch the floor only.
+GROUP_TYRE = 32
 #: Collision mask of the robot's links: everything but the rays.
 ROBOT_MASK = 0xFFFF & ~GROUP_RAY
 #: Samples per rim when a cylinder's footprint is measured (as dense as ssw.robot's or denser).
@@ -81,6 +95,7 @@ class UrdfFacts:
     lumped_urdf: str  # the URDF text PyBullet loads (fixed joints lumped)
     lumped_com: tuple[float, float, float]  # centre of mass of the base lump in base_link
     lumped_mass_kg: float  # mass of the base lump
+    sphere_wheels: bool = False  # lumped_urdf has sphere tyre contacts (module docstring)
 
 
 def _fail(path: str, msg: str) -> BulletWorldError:
@@ -150,12 +165,18 @@ def _geometry_xml(g: Any) -> str:
 
 
 def _lump(
-    urdf: Any, path: str, separate: frozenset[str] = frozenset(), products: bool = True
+    urdf: Any,
+    path: str,
+    separate: frozenset[str] = frozenset(),
+    products: bool = True,
+    tyres: frozenset[str] = frozenset(),
 ) -> tuple[str, np.ndarray, float]:
     """(lumped URDF text, base lump centre of mass in base_link, base lump mass).
 
     Links in ``separate`` keep their fixed joint (they root a lump of their own). Without
-    ``products`` the inertia tensors are written without their products of inertia.
+    ``products`` the inertia tensors are written without their products of inertia. Wheel
+    links in ``tyres`` get a sphere tyre contact; their cylinder goes to the lump of their
+    parent (module docstring).
     """
     robot = urdf.robot
     links = {link.name: link for link in robot.links}
@@ -180,6 +201,16 @@ def _lump(
     roots: dict[str, list[str]] = {}
     for name in links:  # keep the URDF's link order (wheels in file order)
         roots.setdefault(lump_root(name), []).append(name)
+    # Cylinders of the tyre links, re-expressed in the lump of their parent (joint at zero).
+    moved: dict[str, list[str]] = {}
+    for name in (n for n in links if n in tyres):  # URDF order: the same body every process
+        j = parent_joint[name]
+        T = in_root(j.parent) @ _T(j.origin)
+        for s in links[name].collisions:
+            moved.setdefault(lump_root(j.parent), []).append(
+                f"    <collision>{_origin_xml(T @ _T(s.origin))}{_geometry_xml(s.geometry)}"
+                "</collision>"
+            )
 
     parts, base_com, base_mass = [], np.zeros(3), 0.0
     for root, members in roots.items():
@@ -221,10 +252,12 @@ def _lump(
                 for s in shapes:
                     if s.geometry.mesh is not None:
                         raise _fail(path, f"link {m!r}: mesh geometry is not supported")
-                    xml.append(
-                        f"    <{kind}>{_origin_xml(Tm @ _T(s.origin))}"
-                        f"{_geometry_xml(s.geometry)}</{kind}>"
-                    )
+                    geometry = _geometry_xml(s.geometry)
+                    if kind == "collision" and m in tyres:
+                        r = float(s.geometry.cylinder.radius)
+                        geometry = f'<geometry><sphere radius="{r!r}"/></geometry>'
+                    xml.append(f"    <{kind}>{_origin_xml(Tm @ _T(s.origin))}{geometry}</{kind}>")
+        xml.extend(moved.get(root, []))
         xml.append("  </link>")
         parts.append("\n".join(xml))
     for j in robot.joints:
@@ -249,14 +282,34 @@ def _lump(
     return text + "\n</robot>\n", base_com, base_mass
 
 
+def _check_on_axis(joint: Any, link: Any, path: str) -> None:
+    """A wheel's cylinder must turn about its own axis (so that it can ride on the base)."""
+    axis = np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
+    axis = axis / np.linalg.norm(axis)
+    for c in link.collisions:
+        T = _T(c.origin)
+        along = abs(float(T[:3, 2] @ axis))  # URDF cylinders run along their z axis
+        off = float(np.linalg.norm(np.cross(T[:3, 3], axis)))
+        if along < 1.0 - 1e-9 or off > 1e-9:
+            raise _fail(
+                path,
+                f"wheel link {link.name!r}: its cylinder does not turn about its own axis; "
+                "sphere tyre contacts need that (use BulletConfig(wheel_contact='cylinder'))",
+            )
+
+
 def read_urdf(
-    path: str | os.PathLike[str], laser_link: str = "laser", products_of_inertia: bool = True
+    path: str | os.PathLike[str],
+    laser_link: str = "laser",
+    products_of_inertia: bool = True,
+    sphere_wheels: bool = False,
 ) -> UrdfFacts:
     """Parse and validate a robot URDF with yourdfpy (one-line BulletWorldError if malformed).
 
     Requires: primitive collision shapes only; a ``laser_link``; wheels = the links under
     continuous or revolute joints, each with one cylinder collision, on both sides.
-    ``products_of_inertia=False`` leaves them out of ``lumped_urdf`` (see BulletConfig).
+    ``products_of_inertia=False`` leaves them out of ``lumped_urdf`` (see BulletConfig);
+    ``sphere_wheels`` gives it sphere tyre contacts (module docstring).
     """
     path = str(path)
     urdf = _load_yourdfpy(path)
@@ -327,7 +380,12 @@ def read_urdf(
         )
     if not any(w.left for w in wheels) or all(w.left for w in wheels):
         raise _fail(path, "need wheels (continuous joints with a cylinder) on both sides")
-    text, com, lump_mass = _lump(urdf, path, separate, products_of_inertia)
+    if sphere_wheels:
+        for j in robot.joints:
+            if j.type in ("continuous", "revolute"):
+                _check_on_axis(j, next(lk for lk in robot.links if lk.name == j.child), path)
+    tyres = frozenset(w.link for w in wheels) if sphere_wheels else frozenset()
+    text, com, lump_mass = _lump(urdf, path, separate, products_of_inertia, tyres)
     return UrdfFacts(
         path=path,
         name=robot.name,
@@ -344,6 +402,7 @@ def read_urdf(
         lumped_urdf=text,
         lumped_com=(float(com[0]), float(com[1]), float(com[2])),
         lumped_mass_kg=lump_mass,
+        sphere_wheels=bool(sphere_wheels),
     )
 
 
@@ -427,9 +486,14 @@ class JackalBody:
         self.wheel_joints = [by_name[w.joint] for w in facts.wheels]
         self.wheel_left = np.array([w.left for w in facts.wheels])
         for j in range(-1, n):
-            pb.setCollisionFilterGroupMask(
-                self.body, j, GROUP_ROBOT, ROBOT_MASK, physicsClientId=client
-            )
+            group, mask = GROUP_ROBOT, ROBOT_MASK
+            if facts.sphere_wheels:  # tyres touch the floor only, the rest anything else
+                group, mask = (
+                    (GROUP_TYRE, GROUP_FLOOR)
+                    if j in self.wheel_joints
+                    else (group, mask & ~GROUP_FLOOR)
+                )
+            pb.setCollisionFilterGroupMask(self.body, j, group, mask, physicsClientId=client)
         for j in self.wheel_joints:
             pb.changeDynamics(self.body, j, lateralFriction=wheel_friction, physicsClientId=client)
         info = pb.getDynamicsInfo(self.body, -1, physicsClientId=client)

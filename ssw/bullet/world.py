@@ -46,6 +46,7 @@ from ssw.bullet.errors import BulletWorldError
 from ssw.bullet.jackal import (
     GROUP_FLOOR,
     GROUP_ROBOT,
+    GROUP_TYRE,
     JackalBody,
     UrdfFacts,
     check_model,
@@ -112,7 +113,11 @@ class World:
         self.cfg = config if config is not None else BulletConfig()
         self.gui = bool(gui)
         path = urdf if urdf is not None else (self.robot.urdf_path or jackal_urdf_path())
-        self.facts: UrdfFacts = read_urdf(path, products_of_inertia=self.cfg.products_of_inertia)
+        self.facts: UrdfFacts = read_urdf(
+            path,
+            products_of_inertia=self.cfg.products_of_inertia,
+            sphere_wheels=self.cfg.wheel_contact == "sphere",
+        )
         check_model(self.facts, self.robot)
         self._laser_height_m = self.robot.base_height_m + float(self.facts.laser_T[2, 3])
         self._ray_start_m = self.facts.laser_reach_m + RAY_START_MARGIN_M
@@ -178,7 +183,8 @@ class World:
         pb.changeDynamics(
             self.floor, -1, lateralFriction=self.cfg.floor_friction, physicsClientId=c
         )
-        pb.setCollisionFilterGroupMask(self.floor, -1, GROUP_FLOOR, GROUP_ROBOT, physicsClientId=c)
+        floor_mask = GROUP_TYRE if self.facts.sphere_wheels else GROUP_ROBOT
+        pb.setCollisionFilterGroupMask(self.floor, -1, GROUP_FLOOR, floor_mask, physicsClientId=c)
         self.body = JackalBody(
             c,
             self.facts,

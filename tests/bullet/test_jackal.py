@@ -86,6 +86,76 @@ def test_lumped_body_keeps_masses_and_centres_of_mass(facts):
         pb.disconnect(c)
 
 
+def test_sphere_tyres_touch_the_floor_and_the_wheel_cylinders_the_rest(facts):
+    """Sphere tyre contacts: each wheel link collides as a sphere of the wheel's radius with
+    the floor only; the URDF's wheel cylinders ride on the base and meet everything else."""
+    # without products of inertia the base's inertial frame is base_link's axes at the CoM
+    sph = read_urdf(jackal_urdf_path(), products_of_inertia=False, sphere_wheels=True)
+    assert sph.sphere_wheels and not facts.sphere_wheels
+    assert (sph.radius_m, sph.lumped_mass_kg) == (facts.radius_m, facts.lumped_mass_kg)
+    c = pb.connect(pb.DIRECT)
+    try:
+        body = JackalBody(c, sph, wheel_friction=0.5, base_height_m=0.0635)
+        base = pb.getCollisionShapeData(body.body, -1, physicsClientId=c)
+        cylinders = sorted(
+            tuple(round(v, 6) for v in d[5]) for d in base if d[2] == pb.GEOM_CYLINDER
+        )
+        com = np.array(sph.lumped_com)  # PyBullet reports shapes in the inertial frame
+        expect = sorted(tuple(round(v, 6) for v in np.array(w.xyz) - com) for w in sph.wheels)
+        assert cylinders == expect
+        for d in base:
+            if d[2] == pb.GEOM_CYLINDER:
+                assert d[3][:2] == pytest.approx((0.040, 0.098))  # (length, radius)
+        for j in body.wheel_joints:
+            (shape,) = pb.getCollisionShapeData(body.body, j, physicsClientId=c)
+            assert shape[2] == pb.GEOM_SPHERE and shape[3][0] == pytest.approx(0.098)
+    finally:
+        pb.disconnect(c)
+
+
+def test_sphere_tyres_need_a_wheel_that_turns_about_its_cylinder(tmp_path):
+    text = jackal_urdf_path().read_text()
+    wheel = '<collision>\n      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>'
+    assert wheel in text
+    path = tmp_path / "eccentric.urdf"
+    path.write_text(text.replace(wheel, wheel.replace('"0 0 0"', '"0 0 0.01"'), 1))
+    read_urdf(path)  # fine with cylinder contacts
+    with pytest.raises(BulletWorldError, match="does not turn about its own axis") as e:
+        read_urdf(path, sphere_wheels=True)
+    assert str(e.value).startswith(str(path)) and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("contact", ["sphere", "cylinder"])
+def test_a_box_at_the_wheel_only_is_a_contact_of_the_robot(kit, contact):
+    """A box that overlaps a front wheel but not the chassis touches the robot in both modes;
+    with sphere tyres the contact is the base's wheel cylinder, never the tyre."""
+    from ssw.bullet import BulletConfig
+    from ssw.bullet.jackal import GROUP_RAY, GROUP_ROBOT, GROUP_STATIC
+
+    with World(laser=kit.exact, config=BulletConfig(wheel_contact=contact)) as w:
+        w.load(kit.empty(), kit.rng())
+        c = w.client
+        # wheel outer face at y = 0.2078, chassis side at y = 0.155: a box from 0.19 to 0.25
+        shape = pb.createCollisionShape(
+            pb.GEOM_BOX, halfExtents=(0.05, 0.03, 0.05), physicsClientId=c
+        )
+        box = pb.createMultiBody(0.0, shape, basePosition=(0.131, 0.22, 0.1), physicsClientId=c)
+        pb.setCollisionFilterGroupMask(
+            box, -1, GROUP_STATIC, GROUP_ROBOT | GROUP_RAY, physicsClientId=c
+        )
+        pb.stepSimulation(physicsClientId=c)
+        links = {
+            cp[3]
+            for cp in pb.getContactPoints(bodyA=w.body.body, bodyB=box, physicsClientId=c)
+            if cp[8] < 1e-3
+        }
+        assert links, "no contact with the box at the wheel"
+        if contact == "sphere":
+            assert links == {-1}
+        else:
+            assert links <= set(w.body.wheel_joints)
+
+
 def test_missing_urdf_is_a_one_line_error(tmp_path):
     missing = tmp_path / "nope.urdf"
     with pytest.raises(BulletWorldError, match="nope.urdf: no such URDF file") as e:

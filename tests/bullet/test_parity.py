@@ -38,7 +38,15 @@ def test_static_scans_agree(world, world2d, kit, name):
     assert float(np.percentile(d, 90)) < 1e-3
 
 
-def test_scripted_drive_ends_within_5cm_and_3deg(world):
+@pytest.mark.parametrize("contact", ["sphere", "cylinder"])
+def test_scripted_drive_ends_within_5cm_and_3deg(world, kit, contact):
+    """Both tyre contacts (BulletConfig.wheel_contact; sphere is the world's default)."""
+    from ssw.bullet import BulletConfig, World
+
+    if contact == "cylinder":
+        world = World(laser=kit.exact, config=BulletConfig(wheel_contact="cylinder"))
+    else:
+        assert world.cfg.wheel_contact == "sphere"
     script = SCRIPTS["mixed"]
     assert len(script) * 0.05 == pytest.approx(5.0)
     r = drive_parity(world, script, start=(1.0, -2.0, 0.5))
@@ -47,6 +55,8 @@ def test_scripted_drive_ends_within_5cm_and_3deg(world):
     assert r.dpos_m <= 0.05, f"end position differs by {r.dpos_m:.3f} m"
     assert r.dtheta_deg <= 3.0, f"end heading differs by {r.dtheta_deg:.2f} deg"
     assert not r.collision and not r.fault
+    if contact == "cylinder":
+        world.close()
 
 
 def test_pedestrian_bodies_read_as_in_2d(world, world2d, kit):
