@@ -202,6 +202,8 @@ def write_model_card(
         "test_evaluation": evaluation,
         "learning_curve": CURVE,
     }
+    if meta.get("averaged_from"):  # a parameter average of snapshots (ssw.rl.averaging)
+        card["averaged_from"] = meta["averaged_from"]
     lineage = init_lineage((policy_ckpt.get("config") or {}).get("init"))
     if lineage:
         card["initialised_from"] = lineage
