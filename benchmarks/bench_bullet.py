@@ -32,6 +32,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ssw.bullet import World  # noqa: E402
+from ssw.bullet.config import WHEEL_CONTACTS  # noqa: E402
 from ssw.scene import Box, Circle, PedestrianSpec, Polygon, RobotSpec, Scene, Wall  # noqa: E402
 
 
@@ -104,7 +105,7 @@ def main() -> int:
     ap.add_argument(
         "--wheel-contact",
         default="sphere",
-        choices=("sphere", "cylinder"),
+        choices=WHEEL_CONTACTS,
         help="tyre contacts (BulletConfig.wheel_contact)",
     )
     args = ap.parse_args()

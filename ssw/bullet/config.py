@@ -21,7 +21,7 @@ class BulletConfig:
     wheel_contact: str = "sphere"
     """How the tyres touch the floor: 'sphere' (a sphere of the wheel's radius per wheel, the
     floor only; the wheel cylinders, fixed on the base, meet obstacles and pedestrians:
-    ~10 % faster control steps, see ``ssw.bullet.jackal``) or 'cylinder' (the URDF's
+    6-9 % faster control steps, see ``ssw.bullet.jackal``) or 'cylinder' (the URDF's
     cylinders touch everything)."""
     solver_iterations: int = 10
     """Constraint solver iterations per substep."""

@@ -366,6 +366,8 @@ def read_urdf(
         cyl = [c.geometry.cylinder for c in link.collisions if c.geometry.cylinder is not None]
         if len(cyl) != 1:
             raise _fail(path, f"wheel link {j.child!r} needs exactly one cylinder collision")
+        if sphere_wheels:
+            _check_on_axis(j, link, path)
         xyz = pose(j.child)[:3, 3]
         wheels.append(
             Wheel(
@@ -380,10 +382,6 @@ def read_urdf(
         )
     if not any(w.left for w in wheels) or all(w.left for w in wheels):
         raise _fail(path, "need wheels (continuous joints with a cylinder) on both sides")
-    if sphere_wheels:
-        for j in robot.joints:
-            if j.type in ("continuous", "revolute"):
-                _check_on_axis(j, next(lk for lk in robot.links if lk.name == j.child), path)
     tyres = frozenset(w.link for w in wheels) if sphere_wheels else frozenset()
     text, com, lump_mass = _lump(urdf, path, separate, products_of_inertia, tyres)
     return UrdfFacts(
@@ -488,11 +486,8 @@ class JackalBody:
         for j in range(-1, n):
             group, mask = GROUP_ROBOT, ROBOT_MASK
             if facts.sphere_wheels:  # tyres touch the floor only, the rest anything else
-                group, mask = (
-                    (GROUP_TYRE, GROUP_FLOOR)
-                    if j in self.wheel_joints
-                    else (group, mask & ~GROUP_FLOOR)
-                )
+                tyre = j in self.wheel_joints
+                group, mask = (GROUP_TYRE, GROUP_FLOOR) if tyre else (group, mask & ~GROUP_FLOOR)
             pb.setCollisionFilterGroupMask(self.body, j, group, mask, physicsClientId=client)
         for j in self.wheel_joints:
             pb.changeDynamics(self.body, j, lateralFriction=wheel_friction, physicsClientId=client)

@@ -44,9 +44,14 @@ def test_scripted_drive_ends_within_5cm_and_3deg(world, kit, contact):
     from ssw.bullet import BulletConfig, World
 
     if contact == "cylinder":
-        world = World(laser=kit.exact, config=BulletConfig(wheel_contact="cylinder"))
+        with World(laser=kit.exact, config=BulletConfig(wheel_contact="cylinder")) as w:
+            _check_scripted_drive(w)
     else:
         assert world.cfg.wheel_contact == "sphere"
+        _check_scripted_drive(world)
+
+
+def _check_scripted_drive(world) -> None:
     script = SCRIPTS["mixed"]
     assert len(script) * 0.05 == pytest.approx(5.0)
     r = drive_parity(world, script, start=(1.0, -2.0, 0.5))
@@ -55,8 +60,6 @@ def test_scripted_drive_ends_within_5cm_and_3deg(world, kit, contact):
     assert r.dpos_m <= 0.05, f"end position differs by {r.dpos_m:.3f} m"
     assert r.dtheta_deg <= 3.0, f"end heading differs by {r.dtheta_deg:.2f} deg"
     assert not r.collision and not r.fault
-    if contact == "cylinder":
-        world.close()
 
 
 def test_pedestrian_bodies_read_as_in_2d(world, world2d, kit):
