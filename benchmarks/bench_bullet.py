@@ -32,7 +32,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ssw.bullet import World  # noqa: E402
-from ssw.bullet.config import WHEEL_CONTACTS  # noqa: E402
+from ssw.bullet.config import WHEEL_CONTACTS, BulletConfig  # noqa: E402
 from ssw.scene import Box, Circle, PedestrianSpec, Polygon, RobotSpec, Scene, Wall  # noqa: E402
 
 
@@ -100,6 +100,12 @@ def main() -> int:
     ap.add_argument("--chunk", type=int, default=20, help="control steps per chunk")
     ap.add_argument("--threads", type=int, default=1, help="rayTestBatch threads")
     ap.add_argument(
+        "--tile-m",
+        type=float,
+        default=BulletConfig.static_tile_m,
+        help="static mesh tile side [m] (BulletConfig.static_tile_m; 0: one body)",
+    )
+    ap.add_argument(
         "--no-predict", action="store_true", help="full-length rays only (BulletConfig.ray_predict)"
     )
     ap.add_argument(
@@ -109,11 +115,13 @@ def main() -> int:
         help="tyre contacts (BulletConfig.wheel_contact)",
     )
     args = ap.parse_args()
-    from ssw.bullet import BulletConfig
 
     scene = bench_scene()
     cfg = BulletConfig(
-        ray_threads=args.threads, ray_predict=not args.no_predict, wheel_contact=args.wheel_contact
+        ray_threads=args.threads,
+        ray_predict=not args.no_predict,
+        wheel_contact=args.wheel_contact,
+        static_tile_m=args.tile_m,
     )
     world = World(config=cfg)
     rng = np.random.default_rng(0)
@@ -138,8 +146,9 @@ def main() -> int:
         scans.append(_timed(lambda p=pos, r=rot: world.lidar.cast(out, p, r), args.chunk))
     steps_a, scans_a = np.array(steps), np.array(scans)  # (chunks, [wall, cpu])
     print(
-        f"bodies: {world.body_count()} (floor, robot, 1 static mesh of "
-        f"{world.static.n_triangles} triangles, {len(scene.pedestrians)} pedestrians); "
+        f"bodies: {world.body_count()} (floor, robot, {len(world.static.bodies)} static mesh "
+        f"tile(s) of {args.tile_m:g} m, {world.static.n_triangles} triangles, "
+        f"{len(scene.pedestrians)} pedestrians); "
         f"{len(scene.obstacles)} obstacles; load average {os.getloadavg()[0]:.1f} on "
         f"{os.cpu_count()} cores"
     )

@@ -53,6 +53,12 @@ class BulletConfig:
     tests. False: one full-length ray per beam."""
     mesh_tol_m: float = 5e-4
     """Largest radial error of the polygons that stand for discs and ellipses [m]."""
+    static_tile_m: float = 6.0
+    """The static mesh is cut into square tiles of this side [m], one body each
+    (``ssw.bullet.statics``): the broadphase then skips the tiles a ray does not cross
+    (bench scene, 8 tiles, one idle core, 5 paired runs: scan -10 %, control step -5 %;
+    with rays shortened from the previous frame the trees are walked over short rays
+    already, and each tile is one more body in every substep). 0: one body."""
     pedestrian_body: str = "shape"
     """'shape': each pedestrian's cross-section is its Scene shape (as the 2D laser sees it);
     'capsule': every pedestrian is a capsule of its bounding radius."""
@@ -83,7 +89,12 @@ class BulletConfig:
                 raise bad(name, "must be a finite number")
             if v <= 0:
                 raise bad(name, "must be > 0")
-        for name in ("feedback_time_s", "feedback_max_error_m", "feedback_max_error_rad"):
+        for name in (
+            "feedback_time_s",
+            "feedback_max_error_m",
+            "feedback_max_error_rad",
+            "static_tile_m",
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (v >= 0):
                 raise bad(name, "must be a number >= 0")

@@ -18,8 +18,8 @@ One control step of ``scene.dt`` (0.05 s) with F = ``laser.frames_per_step`` fra
    rewards mean the same in both worlds; ``fault`` when the robot has flipped or left the
    floor.
 
-Body count: floor, robot, one merged static mesh (if any obstacle) and one body per
-pedestrian. ``load`` of a scene with the same obstacles and pedestrian bodies as the one
+Body count: floor, robot, the merged static mesh (if any obstacle; one body per tile,
+``BulletConfig.static_tile_m``) and one body per pedestrian. ``load`` of a scene with the same obstacles and pedestrian bodies as the one
 built reuses every body; any other scene rebuilds the client with ``resetSimulation``, the
 only way PyBullet frees mesh shapes (after removeBody, removeCollisionShape refuses: "it is
 used", and each shape kept about 50 kB). Replays are bit-identical either way.
@@ -202,7 +202,12 @@ class World:
             self.cfg.ray_predict,
         )
         self.static = build_static_body(
-            c, scene.obstacles, self.cfg.mesh_tol_m, self._laser_height_m, visuals=self.gui
+            c,
+            scene.obstacles,
+            self.cfg.mesh_tol_m,
+            self._laser_height_m,
+            visuals=self.gui,
+            tile_m=self.cfg.static_tile_m,
         )
         self.peds = PedestrianBodies(
             c, scene.pedestrians, self.cfg.mesh_tol_m, self.cfg.pedestrian_body, visuals=self.gui
@@ -367,14 +372,14 @@ class World:
     def _read_contacts(self) -> None:
         """Record the deepest contact of the robot with an obstacle or a pedestrian."""
         floor = self.floor
-        static = self.static.body if self.static is not None else None
+        static = self.static.ids if self.static is not None else frozenset()
         ped_ids = self.peds.ids
         tol = self.cfg.contact_tol_m
         for cp in pb.getContactPoints(bodyA=self.body.body, physicsClientId=self.client):
             other, dist = cp[2], cp[8]
             if other == floor or dist > tol:
                 continue
-            kind = "obstacle" if other == static else "pedestrian" if other in ped_ids else "other"
+            kind = "obstacle" if other in static else "pedestrian" if other in ped_ids else "other"
             if dist < self._hit.get(kind, math.inf):
                 self._hit[kind] = dist
 

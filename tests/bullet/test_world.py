@@ -112,7 +112,9 @@ def test_a_thousand_resets_leak_neither_bodies_nor_memory(kit):
         same = small_scene(0)
         w.load(same, kit.rng())
         n_bodies = w.body_count()
-        assert n_bodies == 5  # floor, robot, one static mesh, two pedestrians
+        # floor, robot, the static mesh (4.6 m across: one tile), two pedestrians
+        assert len(w.static.bodies) == 1
+        assert n_bodies == 5
         for _ in range(50):  # warm-up: allocator pools, numba dispatch
             w.load(same, kit.rng())
         m0 = rss_mb()
