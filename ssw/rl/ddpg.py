@@ -6,7 +6,8 @@ One ``update(batch)`` is the textbook step:
    terminated transition does not bootstrap, a truncated one bootstraps from o'; the replay
    buffer computes it, n-step returns included);
 2. critic  minimise (Q(o, a) - y)^2;
-3. actor   maximise Q(o, pi(o));
+3. actor   maximise Q(o, pi(o)) (minus ``actor_preact_l2`` * mean(u^2) of its pre-tanh outputs u
+   when that is set: a departure from the paper, off by default, see DDPGConfig);
 4. targets theta' <- tau theta + (1 - tau) theta'.
 
 One saving (documented, measured in benchmarks/bench_train.py): the actor loss reuses the
@@ -48,6 +49,12 @@ class DDPGConfig:
     """Clip the gradient norm of each network to this value; 0 disables clipping."""
     reuse_critic_features: bool = True
     """Actor loss on the critic's detached trunk features of o (see module doc)."""
+    actor_preact_l2: float = 0.0
+    """Weight of mean(u^2) in the actor loss, u = the actor's pre-tanh outputs (0: off, the
+    textbook loss). A saturated tanh passes no gradient (tanh'(6) = 2e-5), so an actor whose
+    outputs sit in the corners of the action box stops learning; the shipped ego of session 5
+    had a median |u| of 6.1 on crowd episodes. The penalty keeps u where the critic's gradient
+    reaches the actor (SAC's first release used 1e-3 for the same reason)."""
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.gamma <= 1.0:
@@ -56,6 +63,8 @@ class DDPGConfig:
             raise ValueError(f"DDPGConfig.tau must be in (0, 1], got {self.tau}")
         if not (self.actor_lr > 0 and self.critic_lr > 0):
             raise ValueError("DDPGConfig: learning rates must be > 0")
+        if not self.actor_preact_l2 >= 0.0:
+            raise ValueError(f"DDPGConfig.actor_preact_l2 must be >= 0, got {self.actor_preact_l2}")
 
 
 @dataclass
@@ -155,7 +164,8 @@ class DDPG:
         # The actor's gradient flows through the critic head into the action only.
         for p in self._critic_head_params:
             p.requires_grad_(False)
-        pi = self.actor.from_patches(patches, b.goal)
+        pre = self.actor.preact_from_patches(patches, b.goal)
+        pi = self.net_cfg.action_limit * torch.tanh(pre)
         if cfg.reuse_critic_features:
             q_pi = self.critic.head(feats.detach(), b.goal, pi)
         else:
@@ -163,6 +173,8 @@ class DDPG:
                 feats_new = self.critic.features(patches)
             q_pi = self.critic.head(feats_new, b.goal, pi)
         actor_loss = -q_pi.mean()
+        if cfg.actor_preact_l2 > 0.0:
+            actor_loss = actor_loss + cfg.actor_preact_l2 * pre.square().mean()
         if update_actor:
             self.actor_opt.zero_grad(set_to_none=True)
             actor_loss.backward()
@@ -180,6 +192,7 @@ class DDPG:
             "critic_loss": float(critic_loss.detach()),
             "actor_loss": float(actor_loss.detach()),
             "q_mean": float(q.detach().mean()),
+            "actor_preact_abs": float(pre.detach().abs().mean()),
         }
 
     # ------------------------------------------------------------------ state

@@ -176,9 +176,12 @@ class Actor(nn.Module):
         return self.from_patches(scan_patches(scan_m, self.cfg), goal)
 
     def from_patches(self, patches: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        return self.cfg.action_limit * torch.tanh(self.preact_from_patches(patches, goal))
+
+    def preact_from_patches(self, patches: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """The pre-tanh outputs u (B, 2): a = action_limit * tanh(u)."""
         h = torch.cat((self.trunk.encode(patches), goal_features(goal, self.cfg)), dim=-1)
-        h = F.relu(self.fc(h))
-        return self.cfg.action_limit * torch.tanh(self.out(h))
+        return self.out(F.relu(self.fc(h)))
 
 
 class Critic(nn.Module):

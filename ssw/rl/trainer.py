@@ -231,7 +231,12 @@ def train(
     writer = SummaryWriter(str(run_dir / "tb"), purge_step=c.step if resumed else None)
     eval_envs: dict[str, Any] = {}
     recent: deque[dict[str, float]] = deque(maxlen=100)
-    losses: dict[str, list[float]] = {"critic_loss": [], "actor_loss": [], "q_mean": []}
+    losses: dict[str, list[float]] = {
+        "critic_loss": [],
+        "actor_loss": [],
+        "q_mean": [],
+        "actor_preact_abs": [],
+    }
     ep = EpisodeStats()
     ep_goal_seeking = (
         bool(rng.random() < 0.5) if cfg.warmup_policy == "mixed" else cfg.warmup_policy == "goal"
@@ -420,7 +425,7 @@ def train(
                 hist["train_curve"].append(row)
                 log.info(
                     "step %d: %.1f steps/s, %.1f updates/s, success %.2f, return %.2f, "
-                    "critic loss %.4f, Q %.2f",
+                    "critic loss %.4f, Q %.2f, mean |u| %.2f",
                     c.step,
                     sps,
                     ups,
@@ -428,6 +433,7 @@ def train(
                     row.get("return", float("nan")),
                     row.get("critic_loss", float("nan")),
                     row.get("q_mean", float("nan")),
+                    row.get("actor_preact_abs", float("nan")),
                 )
                 bar.set_postfix(
                     succ=f"{row.get('success', 0):.2f}",

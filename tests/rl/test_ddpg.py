@@ -118,6 +118,41 @@ def test_textbook_variant_runs_and_differs_only_slightly():
     assert ox["actor_loss"] == pytest.approx(oy["actor_loss"], rel=0.2, abs=1e-3)
 
 
+def _saturated(lam: float) -> DDPG:
+    """An agent whose actor sits deep in tanh's tails (|u| ~ 8) and whose critic ignores the
+    action (Q's weights on the action zeroed, and kept ~0 by a negligible critic learning
+    rate): only the penalty can move the actor."""
+    agent = DDPG(SMALL, DDPGConfig(actor_lr=1e-3, critic_lr=1e-12, actor_preact_l2=lam), seed=0)
+    with torch.no_grad():
+        agent.actor.out.weight.zero_()
+        agent.actor.out.bias.copy_(torch.tensor([8.0, -8.0]))
+        agent.critic.fc.weight[:, -2:] = 0.0
+    return agent
+
+
+def test_preact_penalty_pulls_a_saturated_actor_back():
+    b = _batch(11, n=16)
+    off, on = _saturated(0.0), _saturated(1e-2)
+    first_off, first_on = off.update(b), on.update(b)
+    # The penalty is in the reported loss: 1e-2 * mean(u^2) = 1e-2 * 64 on top of -mean Q.
+    assert first_on["actor_loss"] - first_off["actor_loss"] == pytest.approx(0.64, abs=1e-4)
+    for _ in range(50):
+        o_off, o_on = off.update(b), on.update(b)
+    # Without the penalty the actor gets no gradient at all: its outputs stay where they were.
+    assert o_off["actor_preact_abs"] == pytest.approx(8.0, abs=1e-4)
+    # With it, Adam steps every weight of the output layer by ~lr per update, towards u = 0.
+    assert o_on["actor_preact_abs"] < 4.0
+
+
+def test_preact_penalty_off_is_the_textbook_update():
+    b = _batch(12, n=16)
+    x = DDPG(SMALL, DDPGConfig(), seed=0)
+    y = DDPG(SMALL, DDPGConfig(actor_preact_l2=0.0), seed=0)
+    assert x.update(b) == y.update(b)
+    with pytest.raises(ValueError, match="actor_preact_l2"):
+        DDPGConfig(actor_preact_l2=-1.0)
+
+
 def test_state_dict_round_trip():
     a = DDPG(SMALL, DDPGConfig(), seed=0)
     a.update(_batch(6))
