@@ -41,6 +41,7 @@ from operator import itemgetter
 
 import numpy as np
 import pybullet as pb
+from numba import njit
 
 from ssw.bullet.jackal import GROUP_PEDESTRIAN, GROUP_STATIC
 from ssw.sim2d.laser import LaserConfig
@@ -78,6 +79,37 @@ def _cast_fractions(client: int, threads: int, frm: np.ndarray, to: np.ndarray) 
     return frac
 
 
+@njit(cache=True)
+def _ray_ends(frm, to, wdirs, reach, dirs, R, o, start, prev, lo, hi, add, range_max):
+    """One frame's rays in world coordinates, in one pass (numpy took 3x as long: ~85 us).
+
+    wdirs = dirs @ R.T (unit beam directions in the world); frm = o + start * wdirs; reach =
+    how far each beam is cast first [m]: with ``prev`` (the previous frame's ranges, (n,))
+    the largest of prev[i + lo .. i + hi] (beams beyond the FOV: range_max) + ``add``, at most
+    range_max; without (``prev`` of length 0) range_max; to = o + reach * wdirs.
+    """
+    n = dirs.shape[0]
+    have = prev.shape[0] == n
+    for i in range(n):
+        dx, dy, dz = dirs[i, 0], dirs[i, 1], dirs[i, 2]
+        wx = R[0, 0] * dx + R[0, 1] * dy + R[0, 2] * dz
+        wy = R[1, 0] * dx + R[1, 1] * dy + R[1, 2] * dz
+        wz = R[2, 0] * dx + R[2, 1] * dy + R[2, 2] * dz
+        wdirs[i, 0], wdirs[i, 1], wdirs[i, 2] = wx, wy, wz
+        frm[i, 0], frm[i, 1], frm[i, 2] = o[0] + start * wx, o[1] + start * wy, o[2] + start * wz
+        r = range_max
+        if have:
+            m = -1.0
+            for k in range(lo, hi + 1):
+                j = i + k
+                v = prev[j] if 0 <= j < n else range_max
+                if v > m:
+                    m = v
+            r = min(m + add, range_max)
+        reach[i] = r
+        to[i, 0], to[i, 1], to[i, 2] = o[0] + r * wx, o[1] + r * wy, o[2] + r * wz
+
+
 class Hokuyo:
     """Casts exact (noise-free) scans for a laser fixed to a robot body."""
 
@@ -111,6 +143,8 @@ class Hokuyo:
         self._from = np.empty_like(dirs)
         self._to = np.empty_like(dirs)
         self._wdirs = np.empty_like(dirs)
+        self._reach = np.empty(len(dirs))
+        self._no_prev = np.empty(0)
         self.predict = bool(predict)
         self._inc = float(ang[1] - ang[0]) if len(ang) > 1 else 1.0
         self._prev: np.ndarray | None = None  # exact ranges of the previous frame [m]
@@ -131,31 +165,27 @@ class Hokuyo:
         """Exact ranges [m] of one frame into ``out`` (n_beams,) float64, for the base_link
         pose (position (3,), rotation (3, 3)) in the world."""
         o = self.origin(base_pos, base_R)
-        np.matmul(self._near, base_R.T, out=self._from)
-        self._from += o
         yaw = math.atan2(base_R[1, 0], base_R[0, 0])
-        reach = self._reach(o, yaw) if self.predict else None
-        if reach is None:
-            np.matmul(self._far, base_R.T, out=self._to)
-            self._to += o
-            frac = _cast_fractions(self.client, self.threads, self._from, self._to)
-            # A miss reports hit fraction 1.0 exactly: it reads range_max without a test.
-            np.multiply(frac, self._range - self.start_m, out=out)
-            out += self.start_m
-        else:
-            wd = np.matmul(self._dirs, base_R.T, out=self._wdirs)
-            short_to = wd * reach[:, None]
-            short_to += o
-            frac = _cast_fractions(self.client, self.threads, self._from, short_to)
-            np.multiply(frac, reach - self.start_m, out=out)
-            out += self.start_m
+        prev, lo, hi, add = self._prediction(o, yaw)
+        reach = self._reach
+        _ray_ends(
+            self._from, self._to, self._wdirs, reach, self._dirs, np.ascontiguousarray(base_R),
+            o, self.start_m, prev, lo, hi, add, self._range,
+        )  # fmt: skip
+        frac = _cast_fractions(self.client, self.threads, self._from, self._to)
+        # A miss reports hit fraction 1.0 exactly: a full ray's reads range_max without a test.
+        np.subtract(reach, self.start_m, out=out)
+        out *= frac
+        out += self.start_m
+        if len(prev):
             again = np.flatnonzero((frac == 1.0) & (reach < self._range))
             if len(again):
                 self.recast_beams += len(again)
+                wd = self._wdirs[again]
                 r0 = reach[again] - _OVERLAP_M
-                frm = wd[again] * r0[:, None]
+                frm = wd * r0[:, None]
                 frm += o
-                to = wd[again] * self._range
+                to = wd * self._range
                 to += o
                 f2 = _cast_fractions(self.client, self.threads, frm, to)
                 out[again] = r0 + f2 * (self._range - r0)
@@ -166,23 +196,17 @@ class Hokuyo:
             self._prev_o[:] = o
             self._prev_yaw = yaw
 
-    def _reach(self, o: np.ndarray, yaw: float) -> np.ndarray | None:
-        """How far each beam of this frame is cast first [m] (None: full rays)."""
-        if self._prev is None:
-            return None
+    def _prediction(self, o: np.ndarray, yaw: float) -> tuple[np.ndarray, int, int, float]:
+        """What ``_ray_ends`` needs to shorten this frame's rays: the previous ranges (length 0:
+        full rays), the beam window [lo, hi] around each beam that bounds its reach, and the
+        margin added to it [m]."""
+        if not self.predict or self._prev is None:
+            return self._no_prev, 0, 0, 0.0
         dyaw = math.remainder(yaw - self._prev_yaw, math.tau)
         if abs(dyaw) > _MAX_DYAW:
-            return None
+            return self._no_prev, 0, 0, 0.0
         # Beam i now points where the previous frame's beam i + dyaw / inc pointed.
         shift = dyaw / self._inc
         lo, hi = math.floor(shift) - _WINDOW, math.ceil(shift) + _WINDOW
-        n = len(self._prev)
-        pad = max(abs(lo), abs(hi))
-        padded = np.full(n + 2 * pad, self._range)  # beams beyond the FOV: unknown
-        padded[pad : pad + n] = self._prev
-        reach = padded[pad + lo : pad + lo + n].copy()
-        for k in range(lo + 1, hi + 1):
-            np.maximum(reach, padded[pad + k : pad + k + n], out=reach)
-        reach += float(np.linalg.norm(o - self._prev_o)) + _MARGIN_M
-        np.minimum(reach, self._range, out=reach)
-        return reach
+        add = float(np.linalg.norm(o - self._prev_o)) + _MARGIN_M
+        return self._prev, lo, hi, add
