@@ -136,8 +136,6 @@ class Hokuyo:
         # Unit beam directions in base_link axes, (n, 3).
         R = laser_in_base[:3, :3]
         dirs = np.c_[np.cos(ang), np.sin(ang), np.zeros(len(ang))] @ R.T
-        self._near = dirs * self.start_m
-        self._far = dirs * self._range
         self._dirs = dirs
         self._origin = laser_in_base[:3, 3].copy()
         self._from = np.empty_like(dirs)
@@ -173,7 +171,7 @@ class Hokuyo:
             o, self.start_m, prev, lo, hi, add, self._range,
         )  # fmt: skip
         frac = _cast_fractions(self.client, self.threads, self._from, self._to)
-        # A miss reports hit fraction 1.0 exactly: a full ray's reads range_max without a test.
+        # A miss reports hit fraction 1.0 exactly: a full-length ray then reads range_max.
         np.subtract(reach, self.start_m, out=out)
         out *= frac
         out += self.start_m

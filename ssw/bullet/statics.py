@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as pb
@@ -77,7 +77,9 @@ def tile_mesh(mesh: trimesh.Trimesh, tile_m: float) -> list[trimesh.Trimesh]:
     return pieces
 
 
-def _between(mesh: trimesh.Trimesh, axis: int, lo: float | None, hi: float | None):
+def _between(
+    mesh: trimesh.Trimesh, axis: int, lo: float | None, hi: float | None
+) -> trimesh.Trimesh:
     """The part of ``mesh`` with lo <= coordinate ``axis`` <= hi (None: unbounded)."""
     n = np.zeros(3)
     n[axis] = 1.0
@@ -95,10 +97,10 @@ class StaticBody:
     bodies: tuple[int, ...]
     shapes: tuple[int, ...]  # collision shape ids (freed with removeCollisionShape)
     n_triangles: int
+    ids: frozenset[int] = field(init=False)  # ``bodies`` as a set (contacts test it per frame)
 
-    @property
-    def ids(self) -> frozenset[int]:
-        return frozenset(self.bodies)
+    def __post_init__(self) -> None:
+        self.ids = frozenset(self.bodies)
 
     def remove(self, client: int) -> None:
         for b in self.bodies:

@@ -19,10 +19,11 @@ One control step of ``scene.dt`` (0.05 s) with F = ``laser.frames_per_step`` fra
    floor.
 
 Body count: floor, robot, the merged static mesh (if any obstacle; one body per tile,
-``BulletConfig.static_tile_m``) and one body per pedestrian. ``load`` of a scene with the same obstacles and pedestrian bodies as the one
-built reuses every body; any other scene rebuilds the client with ``resetSimulation``, the
-only way PyBullet frees mesh shapes (after removeBody, removeCollisionShape refuses: "it is
-used", and each shape kept about 50 kB). Replays are bit-identical either way.
+``BulletConfig.static_tile_m``) and one body per pedestrian. ``load`` of a scene with the
+same obstacles and pedestrian bodies as the one built reuses every body; any other scene
+rebuilds the client with ``resetSimulation``, the only way PyBullet frees mesh shapes (after
+removeBody, removeCollisionShape refuses: "it is used", and each shape kept about 50 kB).
+Replays are bit-identical either way.
 
 GUI (``gui=True``): PyBullet's window with visual shapes and a top-down camera on the scene;
 only one GUI client per process (a PyBullet rule).
