@@ -30,6 +30,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from ssw.rl import conv_pool
+
 
 @dataclass(frozen=True)
 class NetConfig:
@@ -117,7 +119,9 @@ class ScanTrunk(nn.Module):
     into the conv weights; the per-channel bias is added after the max-pool and max-pool and
     ReLU commute, so both run on the 4x smaller pooled tensor; the conv output is laid out
     (B, T', N', C), i.e. NCHW in channels-last strides, which max_pool2d reads without a copy,
-    and it is flattened in that (time, beam, channel) order, also without a copy.
+    and it is flattened in that (time, beam, channel) order, also without a copy. The max-pool
+    and the conv's weight gradient run in ``ssw.rl.conv_pool`` (the same forward numbers, the
+    gradient computed over the pool's winning positions only) where it covers the input.
     """
 
     def __init__(self, cfg: NetConfig) -> None:
@@ -133,17 +137,25 @@ class ScanTrunk(nn.Module):
         nn.init.uniform_(self.conv_bias, -bound, bound)
         self.fc = nn.Linear(cfg.pooled_features(), cfg.trunk_dim)
 
+    def _weight_2d(self) -> torch.Tensor:
+        """The conv kernel as (C, kt kb), the input scaling 1 / range_max_m folded in."""
+        w = self.conv_weight
+        return w.reshape(w.shape[0], -1) * (1.0 / self.cfg.range_max_m)
+
     def conv(self, patches: torch.Tensor) -> torch.Tensor:
         """Patches (B, T', N', kt kb) of the scan [m] -> conv output without bias, (B, C, T', N')
         in channels-last strides = F.conv2d(scan / range_max_m, conv_weight, None, stride)."""
         b, t_out, n_out, k = patches.shape
-        w = self.conv_weight.reshape(self.conv_weight.shape[0], k) * (1.0 / self.cfg.range_max_m)
-        y = torch.mm(patches.reshape(-1, k), w.t())  # (B T' N', C)
+        y = torch.mm(patches.reshape(-1, k), self._weight_2d().t())  # (B T' N', C)
         return y.reshape(b, t_out, n_out, -1).permute(0, 3, 1, 2)
 
     def pooled(self, patches: torch.Tensor) -> torch.Tensor:
         """relu(maxpool(conv2d(scan / range_max_m) + bias)) as (B, T'', N'', C)."""
-        h = F.max_pool2d(self.conv(patches), self.cfg.pool).permute(0, 2, 3, 1)
+        if conv_pool.supported(patches, self.cfg.pool):
+            # The same forward numbers; a cheaper weight gradient (ssw.rl.conv_pool).
+            h = conv_pool.conv_pool(patches, self._weight_2d(), self.cfg.pool)
+        else:
+            h = F.max_pool2d(self.conv(patches), self.cfg.pool).permute(0, 2, 3, 1)
         return F.relu(h + self.conv_bias)
 
     def encode(self, patches: torch.Tensor) -> torch.Tensor:

@@ -1,0 +1,127 @@
+"""The numba max-pool + conv weight gradient (ssw.rl.conv_pool) against torch's ops."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+import torch.nn.functional as F
+
+from ssw.rl import conv_pool
+from ssw.rl.networks import NetConfig, ScanTrunk, scan_patches
+
+CFG = NetConfig()
+
+
+def _torch_conv_pool(patches: torch.Tensor, w: torch.Tensor, pool) -> torch.Tensor:
+    b, t, n, k = patches.shape
+    y = torch.mm(patches.reshape(-1, k), w.t()).reshape(b, t, n, -1).permute(0, 3, 1, 2)
+    return F.max_pool2d(y, pool).permute(0, 2, 3, 1)
+
+
+def _patches(seed: int, batch: int = 8) -> torch.Tensor:
+    g = torch.Generator().manual_seed(seed)
+    scan = torch.rand(batch, CFG.n_frames, CFG.n_beams, generator=g) * 10.0
+    return scan_patches(scan, CFG)
+
+
+@pytest.mark.parametrize("pool", [(2, 2), (1, 4), (4, 1)])
+def test_forward_is_torchs_and_gradient_matches(pool):
+    patches = _patches(0)
+    g = torch.Generator().manual_seed(1)
+    w = (torch.rand(16, patches.shape[3], generator=g) - 0.5) * 0.05
+    w_ref, w_new = w.clone().requires_grad_(), w.clone().requires_grad_()
+    ref = _torch_conv_pool(patches, w_ref, pool)
+    new = conv_pool.conv_pool(patches, w_new, pool)
+    assert new.shape == ref.shape
+    assert torch.equal(new, ref)  # the same product, the same maxima: bit for bit
+    # An upstream gradient with zeros, as the ReLU after the pool gives.
+    up = torch.randn(ref.shape, generator=g) * (torch.rand(ref.shape, generator=g) > 0.5)
+    (ref * up).sum().backward()
+    (new * up).sum().backward()
+    scale = float(w_ref.grad.abs().max())
+    assert scale > 1.0
+    assert float((w_new.grad - w_ref.grad).abs().max()) <= 1e-5 * scale
+
+
+def test_ties_send_the_gradient_to_the_first_position_as_torch():
+    # The weights read only each patch's first value (frame 4 t, beam 8 n), set to 4 m
+    # everywhere: all conv outputs of a window tie, while the rest of each patch, and so the
+    # weight gradient, depends on which position the pool credits.
+    g = torch.Generator().manual_seed(6)
+    scan = torch.rand(2, CFG.n_frames, CFG.n_beams, generator=g) * 10.0
+    scan[:, ::4, ::8] = 4.0
+    patches = scan_patches(scan, CFG)
+    w = torch.zeros(16, patches.shape[3])
+    w[:, 0] = 1.0
+    w_ref, w_new = w.clone().requires_grad_(), w.clone().requires_grad_()
+    ref = _torch_conv_pool(patches, w_ref, (2, 2))
+    assert bool((ref == 4.0).all())
+    up = torch.rand(ref.shape, generator=g)
+    (ref * up).sum().backward()
+    (conv_pool.conv_pool(patches, w_new, (2, 2)) * up).sum().backward()
+    assert torch.allclose(w_new.grad, w_ref.grad, rtol=1e-5, atol=1e-4)
+    # Crediting the last position of each window instead gives a different gradient.
+    last = patches[:, 1::2, 1::2]  # (B, 5, 13, K): the bottom-right position of each window
+    wrong = torch.einsum("bijc,bijk->ck", up, last)
+    assert float((wrong - w_ref.grad).abs().max()) > 1.0
+
+
+def test_threads_give_the_same_numbers():
+    patches = _patches(2, batch=16)
+    w = torch.randn(16, patches.shape[3], generator=torch.Generator().manual_seed(3))
+    up = torch.randn(16, 5, 13, 16, generator=torch.Generator().manual_seed(4))
+    n = torch.get_num_threads()
+    outs, grads = [], []
+    try:
+        for threads in (1, 2):
+            torch.set_num_threads(threads)
+            wt = w.clone().requires_grad_()
+            y = conv_pool.conv_pool(patches, wt, (2, 2))
+            (y * up).sum().backward()
+            outs.append(y.detach())
+            grads.append(wt.grad)
+    finally:
+        torch.set_num_threads(n)
+    assert torch.equal(outs[0], outs[1])
+    scale = float(grads[0].abs().max())
+    assert float((grads[0] - grads[1]).abs().max()) <= 1e-5 * scale  # partial sums per thread
+
+
+def test_trunk_uses_it_with_the_same_outputs_and_gradients(monkeypatch):
+    torch.manual_seed(0)
+    fast = ScanTrunk(CFG)
+    slow = ScanTrunk(CFG)
+    slow.load_state_dict(fast.state_dict())
+    patches = _patches(4)
+    calls = []
+    real = conv_pool.conv_pool
+    monkeypatch.setattr(conv_pool, "conv_pool", lambda *a: calls.append(1) or real(*a))
+    out_fast = fast.encode(patches)
+    assert calls == [1]
+    monkeypatch.setattr(conv_pool, "supported", lambda *a: False)
+    out_slow = slow.encode(patches)
+    assert calls == [1]  # the torch path
+    assert torch.equal(out_fast, out_slow)
+    out_fast.square().sum().backward()
+    out_slow.square().sum().backward()
+    for (name, a), (_, b) in zip(fast.named_parameters(), slow.named_parameters(), strict=True):
+        assert torch.allclose(a.grad, b.grad, rtol=1e-4, atol=1e-6), name
+
+
+def test_what_it_does_not_cover():
+    patches = _patches(5, batch=2)
+    w = torch.zeros(16, patches.shape[3])
+    assert conv_pool.supported(patches, (2, 2))
+    assert not conv_pool.supported(patches, (2, 3))  # 6-position windows: torch's pool
+    assert not conv_pool.supported(patches.double(), (2, 2))
+    assert not conv_pool.supported(patches.clone().requires_grad_(), (2, 2))
+    with pytest.raises(ValueError, match="pooling window of 4 positions"):
+        conv_pool.conv_pool(patches, w, (3, 3))
+    with pytest.raises(ValueError, match="does not match patches"):
+        conv_pool.conv_pool(patches, torch.zeros(16, 7), (2, 2))
+    # Tracing (TorchScript / ONNX export) takes torch's ops: the trace runs without numba.
+    trunk = ScanTrunk(CFG).eval()
+    scan = torch.rand(1, CFG.n_frames, CFG.n_beams) * 10.0
+    with torch.no_grad():
+        traced = torch.jit.trace(trunk, scan)
+        assert torch.equal(traced(scan), trunk(scan))
