@@ -30,6 +30,7 @@ import math  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
+from host import host_line  # noqa: E402  (benchmarks/host.py, beside this script)
 
 from ssw.bullet import World  # noqa: E402
 from ssw.bullet.config import WHEEL_CONTACTS, BulletConfig  # noqa: E402
@@ -152,6 +153,7 @@ def main() -> int:
         f"{len(scene.obstacles)} obstacles; load average {os.getloadavg()[0]:.1f} on "
         f"{os.cpu_count()} cores"
     )
+    print(host_line())
     print(f"timed chunks of {args.chunk} steps: median and best chunk (best ~ an idle core)")
     for what, a in (("wall", 0), ("CPU ", 1)):
         sc, st = scans_a[:, a], steps_a[:, a]

@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 import torch
+from host import host_line  # benchmarks/host.py, beside this script
 
 from ssw.rl.buffer import ReplayBuffer
 from ssw.rl.ddpg import DDPG, Batch, DDPGConfig
@@ -111,6 +112,7 @@ def main() -> None:
     buf = ReplayBuffer(100_000, seed=0)
     fill(buf, 20_000, np.random.default_rng(0))
     buf.parallel = args.threads > 1  # as the trainer does
+    print(host_line())
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch {args.batch}")
     print(
         f"replay: {buf.nbytes / buf.capacity:.0f} B per transition of capacity "
