@@ -150,8 +150,7 @@ def main() -> int:
         f"bodies: {world.body_count()} (floor, robot, {len(world.static.bodies)} static mesh "
         f"tile(s) of {args.tile_m:g} m, {world.static.n_triangles} triangles, "
         f"{len(scene.pedestrians)} pedestrians); "
-        f"{len(scene.obstacles)} obstacles; load average {os.getloadavg()[0]:.1f} on "
-        f"{os.cpu_count()} cores"
+        f"{len(scene.obstacles)} obstacles"
     )
     print(host_line())
     print(f"timed chunks of {args.chunk} steps: median and best chunk (best ~ an idle core)")

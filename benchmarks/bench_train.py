@@ -4,7 +4,8 @@ Prints updates/s on ``--threads`` torch threads (the issue's target: >= 100 upda
 cores), split into sampling (numba, on numba's threads when --threads > 1, as the trainer:
 gather + calibrate the 40-frame histories of o and o' into the conv's patches) and the update
 itself; also for the textbook update that recomputes the critic's trunk for the actor loss,
-and for scan batches that the update turns into patches itself (torch's im2col). The buffer
+for scan batches that the update turns into patches itself (torch's im2col), and for the
+trainer's update with torch's max-pool and conv gradient (without ``ssw.rl.conv_pool``). The buffer
 is filled with synthetic frames (the learner's cost does not depend on their content). Optionally (``--env``) also times env steps/s of ``ssw/Train-v0``.
 
     python benchmarks/bench_train.py [--threads 2] [--updates 200] [--env]
@@ -21,6 +22,7 @@ import numpy as np
 import torch
 from host import host_line  # benchmarks/host.py, beside this script
 
+from ssw.rl import conv_pool
 from ssw.rl.buffer import ReplayBuffer
 from ssw.rl.ddpg import DDPG, Batch, DDPGConfig
 from ssw.rl.networks import NetConfig
@@ -79,6 +81,14 @@ def time_learner(
     }
 
 
+def print_result(label: str, r: dict) -> None:
+    print(
+        f"DDPG {label}: {r['updates_per_s']:6.1f} updates/s best "
+        f"(sample {r['sample_ms']:.2f} ms + update {r['update_ms']:.2f} ms), "
+        f"{r['mean_updates_per_s']:.1f} mean"
+    )
+
+
 def time_env(steps: int) -> float:
     import gymnasium as gym
 
@@ -126,11 +136,17 @@ def main() -> None:
     for reuse, patches, label in variants:
         agent = DDPG(net, DDPGConfig(reuse_critic_features=reuse), seed=0)
         r = time_learner(agent, buf, args.updates, args.batch, args.n_step, patches)
-        print(
-            f"DDPG {label}: {r['updates_per_s']:6.1f} updates/s best "
-            f"(sample {r['sample_ms']:.2f} ms + update {r['update_ms']:.2f} ms), "
-            f"{r['mean_updates_per_s']:.1f} mean"
-        )
+        print_result(label, r)
+    # The trainer's update with torch's max-pool + conv weight gradient instead of
+    # ssw.rl.conv_pool's (what that module saves).
+    supported = conv_pool.supported
+    conv_pool.supported = lambda *a: False
+    try:
+        agent = DDPG(net, DDPGConfig(), seed=0)
+        r = time_learner(agent, buf, args.updates, args.batch, args.n_step, True)
+    finally:
+        conv_pool.supported = supported
+    print_result("trainer's, torch's max-pool + conv gradient (no conv_pool)", r)
     n_act = sum(p.numel() for p in agent.actor.parameters())
     n_crit = sum(p.numel() for p in agent.critic.parameters())
     print(f"parameters: actor {n_act}, critic {n_crit}; net {dataclasses.asdict(net)}")

@@ -10,7 +10,7 @@ positions x 16 channels): torch's max-pool backward scatters into a zeroed conv-
 although only each pooling window's winner (a quarter of them), and of those only the ones the
 ReLU after the pool lets through, receive a gradient. Here the forward's pool records where each
 maximum came from, and the backward accumulates the weight gradient over those positions alone
-(~1 ms). The DDPG update: ~15-20 % less time (see the issue note for the A/B figures).
+(~1 ms). The DDPG update: 10-13 % less time (``benchmarks/bench_train.py`` prints both).
 
 Only the weight gets a gradient (the bias is added by the caller after the pool); the patches
 are data (the replay's scans) and must not require one. ``supported`` says what is covered
@@ -27,24 +27,19 @@ from numba import njit, prange
 
 
 @njit(cache=True)
-def _pool_sample(y, b, pb, out, arg):
-    """Max-pool one sample's conv output y[b] (T', N', C) in windows of 4 positions, (4 // pb,
-    pb), into out[b] (T' // (4 // pb), N' // pb, C), and where each maximum came from into
-    arg[b] (the flat position t N' + n)."""
-    T, N = y.shape[1], y.shape[2]
-    C = y.shape[3]
+def _pool_sample(y, b, N, pb, out, arg):
+    """Max-pool one sample's conv output y[b] (T' N', C), rows t N' + n, in windows of 4
+    positions, (4 // pb, pb), into out[b] (T' // (4 // pb), N' // pb, C), and where each
+    maximum came from into arg[b] (the row t N' + n)."""
     pt = 4 // pb
+    T, C = y.shape[1] // N, y.shape[2]
     for i in range(T // pt):
         for j in range(N // pb):
-            t0, n0 = i * pt, j * pb
-            f0 = t0 * N + n0
-            f1 = (t0 + 1 // pb) * N + n0 + 1 % pb
-            f2 = (t0 + 2 // pb) * N + n0 + 2 % pb
-            f3 = (t0 + 3 // pb) * N + n0 + 3 % pb
-            r0 = y[b, t0, n0]
-            r1 = y[b, t0 + 1 // pb, n0 + 1 % pb]
-            r2 = y[b, t0 + 2 // pb, n0 + 2 % pb]
-            r3 = y[b, t0 + 3 // pb, n0 + 3 % pb]
+            f0 = i * pt * N + j * pb  # the window's rows in row-major order
+            f1 = f0 + (1 // pb) * N + 1 % pb
+            f2 = f0 + (2 // pb) * N + 2 % pb
+            f3 = f0 + (3 // pb) * N + 3 % pb
+            r0, r1, r2, r3 = y[b, f0], y[b, f1], y[b, f2], y[b, f3]
             o = out[b, i, j]
             g = arg[b, i, j]
             for c in range(C):
@@ -58,15 +53,15 @@ def _pool_sample(y, b, pb, out, arg):
 
 
 @njit(cache=True)
-def _pool_serial(y, pb, out, arg):
+def _pool_serial(y, N, pb, out, arg):
     for b in range(y.shape[0]):
-        _pool_sample(y, b, pb, out, arg)
+        _pool_sample(y, b, N, pb, out, arg)
 
 
 @njit(cache=True, parallel=True)
-def _pool_parallel(y, pb, out, arg):
+def _pool_parallel(y, N, pb, out, arg):
     for b in prange(y.shape[0]):
-        _pool_sample(y, b, pb, out, arg)
+        _pool_sample(y, b, N, pb, out, arg)
 
 
 @njit(cache=True, fastmath={"contract"})
@@ -109,12 +104,12 @@ class _ConvPool(torch.autograd.Function):
     def forward(ctx, patches: torch.Tensor, weight: torch.Tensor, pt: int, pb: int):
         b, t, n, k = patches.shape
         # The conv as ScanTrunk.conv computes it (the same product: the same numbers).
-        y = torch.mm(patches.reshape(-1, k), weight.t()).reshape(b, t, n, -1).numpy()
-        c = y.shape[3]
+        y = torch.mm(patches.reshape(-1, k), weight.t()).reshape(b, t * n, -1).numpy()
+        c = y.shape[2]
         out = np.empty((b, t // pt, n // pb, c), dtype=np.float32)
         arg = np.empty((b, t // pt, n // pb, c), dtype=np.int32)
         # On numba's threads when torch may use more than one (the learner's setting).
-        (_pool_parallel if torch.get_num_threads() > 1 else _pool_serial)(y, pb, out, arg)
+        (_pool_parallel if torch.get_num_threads() > 1 else _pool_serial)(y, n, pb, out, arg)
         ctx.P = patches.contiguous().numpy().reshape(b, t * n, k)
         ctx.arg = arg
         ctx.shape = tuple(weight.shape)
