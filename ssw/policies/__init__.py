@@ -22,6 +22,7 @@ _REGISTRY: dict[str, tuple[str, str, str | None]] = {
     "cadrl": ("ssw.policies.cadrl", "CADRLPolicy", "cadrl"),
     "straight": ("ssw.policies.straight", "StraightPolicy", None),
     "oracle": ("ssw.policies.oracle", "ClairvoyantPolicy", None),
+    "oracle-paper": ("ssw.policies.oracle", "PaperActionClairvoyantPolicy", None),
 }
 POLICY_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 

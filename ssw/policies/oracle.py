@@ -10,7 +10,11 @@ over a receding horizon against those exact future positions and the static obst
 - controls: v in {0, 0.5, ..., max_v} (never backwards: the paper's action space has v >= 0;
   ``reverse_mps`` > 0 adds -reverse_mps and -reverse_mps / 2, to study that choice)
   x omega in a symmetric set up to max_w; each child follows the 2D sim's kinematics (the
-  acceleration limits and the exact arc of ``ssw.sim2d.kinematics``);
+  acceleration limits and the exact arc of ``ssw.sim2d.kinematics``). ``action_space="paper"``
+  keeps only the commands the paper's action mapping can express (see ``paper_expressible``:
+  no turn on the spot, 2 m/s only at turn rates of 0.72-0.85 rad/s) and adds the box corner's
+  full-speed command: what an actor with the paper's output could achieve with perfect foresight
+  (registered as ``oracle-paper``);
 - a child is kept only if its footprint keeps ``hard_m`` from every active pedestrian's
   bounding circle at both laser frames of the step (where the 2D sim tests collisions) and
   from the static obstacles (a clearance grid of the scene's obstacles, computed once per
@@ -40,6 +44,7 @@ from numba import njit
 from ssw.robot import RobotModel, jackal
 from ssw.sim2d.collision import static_clearance
 from ssw.sim2d.laser import LaserConfig
+from ssw.task.action import PAPER_ACTION_LIMIT
 
 #: Laser frames per control step (40 Hz laser, 20 Hz control): where the worlds test collisions.
 _FRAMES = LaserConfig().frames_per_step
@@ -65,7 +70,12 @@ class ClairvoyantPolicy:
         hard_m: float = 0.01,
         grid_m: float = 0.05,
         reverse_mps: float = 0.0,
+        action_space: str = "vw",
     ) -> None:
+        if action_space not in ("vw", "paper"):
+            raise ValueError(
+                f"ClairvoyantPolicy: action_space must be 'vw' or 'paper', got {action_space!r}"
+            )
         if (
             horizon_s <= 0
             or beam < 1
@@ -90,6 +100,7 @@ class ClairvoyantPolicy:
         self.hard_m = float(hard_m)
         self.grid_m = float(grid_m)
         self.reverse_mps = float(reverse_mps)
+        self.action_space = action_space
         self._scene = None
 
     # ------------------------------------------------------------------ episode
@@ -125,6 +136,14 @@ class ClairvoyantPolicy:
         if self.reverse_mps > 0:  # a study of the action space, not the paper's (v >= 0)
             speeds = [-self.reverse_mps, -0.5 * self.reverse_mps, *speeds]
         cmds = [(v, w) for v in speeds for w in self.omegas]
+        if self.action_space == "paper":
+            # full speed: the corner a = (lim, sqrt(max_v^2 - lim^2)), the least turn it allows
+            lim = PAPER_ACTION_LIMIT
+            cmds = [c for c in cmds if paper_expressible(*c)]
+            if robot.max_v > lim:
+                w_c = math.atan2(math.sqrt(min(robot.max_v**2, 2 * lim**2) - lim**2), lim)
+                v_c = min(robot.max_v, math.sqrt(2) * lim)
+                cmds += [(v_c, w_c), (v_c, -w_c)]
         self._cmd = np.array(cmds, dtype=float)  # (C, 2)
 
     def _static_grid(self, scene: Any) -> None:
@@ -244,6 +263,35 @@ class ClairvoyantPolicy:
             return np.zeros(2)
         cand = np.flatnonzero(deepest == deepest.max())
         return C[int(cand[np.argmin(best[cand])])].copy()
+
+
+def paper_expressible(v: float, omega: float, lim: float = PAPER_ACTION_LIMIT) -> bool:
+    """Whether (v [m/s], omega [rad/s]) is the image of some a in [-lim, lim]^2 under the
+    paper's mapping v = |a|, omega = atan2(a_y, a_x) (``ssw.task.action``): v >= 0, abs(omega)
+    <= pi, a = v (cos omega, sin omega) inside the box, and v = 0 only with omega = 0."""
+    if v < 0 or abs(omega) > math.pi:
+        return False
+    if v == 0:
+        return omega == 0
+    eps = 1e-9
+    return abs(v * math.cos(omega)) <= lim + eps and abs(v * math.sin(omega)) <= lim + eps
+
+
+class PaperActionClairvoyantPolicy(ClairvoyantPolicy):
+    """The clairvoyant planner restricted to the paper's action mapping (``oracle-paper``).
+
+    A finer command grid than the default's (speeds every 0.25 m/s, turn rates up to 3 rad/s):
+    the mapping turns hard only at low speed (v = |a| small, any angle up to pi), which the
+    default's 0.5 m/s steps miss; with them this planner timed out in 16 of 200 mapless-large
+    scenes, stuck where it had to turn tightly (session 8)."""
+
+    name = "oracle-paper"
+
+    def __init__(self, **kwargs: Any) -> None:
+        kwargs.setdefault("action_space", "paper")
+        kwargs.setdefault("n_v", 9)
+        kwargs.setdefault("omegas", (-3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0))
+        super().__init__(**kwargs)
 
 
 @njit(cache=True)

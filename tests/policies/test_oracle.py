@@ -103,3 +103,46 @@ def test_commands_are_forward_only_unless_reverse_is_asked_for():
         pol.reset({"scene": scene, "dt": scene.dt})
     assert fwd._cmd[:, 0].min() == 0.0 and fwd._cmd[:, 0].max() == 2.0
     assert sorted(set(rev._cmd[:, 0]) - set(fwd._cmd[:, 0])) == [-1.0, -0.5]
+
+
+def test_paper_action_space_keeps_only_expressible_commands():
+    """oracle-paper plans with what a = [a_x, a_y] in [-1.5, 1.5]^2 can command through
+    v = |a|, omega = atan2(a_y, a_x): no turn on the spot, 2 m/s only at 0.72-0.85 rad/s."""
+    from ssw.policies.oracle import PaperActionClairvoyantPolicy, paper_expressible
+    from ssw.robot import jackal
+    from ssw.task.action import paper_action_to_cmd
+
+    pol = make_policy("oracle-paper")
+    assert isinstance(pol, PaperActionClairvoyantPolicy) and pol.name == "oracle-paper"
+    assert pol.privileged is True
+    scene = crossing_scene()
+    full, coarse = ClairvoyantPolicy(), ClairvoyantPolicy(action_space="paper")
+    for p in (pol, full, coarse):
+        p.reset({"scene": scene, "dt": scene.dt})
+    cmds = {(round(v, 4), round(w, 4)) for v, w in coarse._cmd}
+    # 5 speeds x 7 turn rates in the full set; v = 0 keeps omega = 0 only, 0.5 and 1 m/s
+    # keep abs(omega) <= 2 (4 > pi), 1.5 m/s keeps 0, +-1, +-2, 2 m/s only the corner
+    assert len(full._cmd) == 35 and len(coarse._cmd) == 1 + 5 + 5 + 5 + 2
+    assert (0.0, 2.0) not in cmds and (2.0, 0.0) not in cmds and (1.0, 4.0) not in cmds
+    assert (2.0, 0.7227) in cmds and (2.0, -0.7227) in cmds and (1.5, 2.0) in cmds
+    # oracle-paper's finer grid: 0.25 m/s steps x 9 turn rates up to 3 rad/s; 1.75 m/s keeps
+    # +-1 only, 2 m/s only the corner
+    assert len(pol._cmd) == 1 + 6 * 9 + 2 + 2
+    assert pol._cmd[:, 0].min() == 0.0 and np.isclose(pol._cmd[:, 0].max(), 2.0)
+    robot = jackal()
+    for v, w in np.concatenate((pol._cmd, coarse._cmd)):  # each is the image of an a in the box
+        a = np.array([v * np.cos(w), v * np.sin(w)])
+        assert np.abs(a).max() <= 1.5 + 1e-9
+        assert np.allclose(paper_action_to_cmd(np.clip(a, -1.5, 1.5), robot), (v, w), atol=1e-6)
+    assert not paper_expressible(0.0, 1.0) and paper_expressible(0.0, 0.0)
+    assert not paper_expressible(2.0, 0.0) and paper_expressible(1.5, 0.0)
+    assert paper_expressible(2.0, 0.8) and not paper_expressible(2.0, 0.9)
+    assert not paper_expressible(0.5, 3.2) and not paper_expressible(-0.5, 0.0)
+    with pytest.raises(ValueError, match="action_space"):
+        ClairvoyantPolicy(action_space="box")
+
+
+def test_paper_action_oracle_still_passes_the_crossing_pedestrian():
+    env = gym.make("ssw/Crowd-v0", action_mode="vw")
+    outcome, t = run_scene(env, make_policy("oracle-paper"), crossing_scene())
+    assert outcome == "reached" and t < 7.0
