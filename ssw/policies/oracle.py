@@ -283,7 +283,7 @@ class PaperActionClairvoyantPolicy(ClairvoyantPolicy):
     A finer command grid than the default's (speeds every 0.25 m/s, turn rates up to 3 rad/s):
     the mapping turns hard only at low speed (v = |a| small, any angle up to pi), which the
     default's 0.5 m/s steps miss; with them this planner timed out in 16 of 200 mapless-large
-    scenes, stuck where it had to turn tightly (session 8). With them 15 remain, nearly all
+    scenes, stuck where it had to turn tightly (session 8). With them 15 remain, 12 of them
     at the start in front of an obstacle: the mapping cannot turn on the spot, even with slower
     commands added (eval/reports/oracle/README.md)."""
 
