@@ -7,7 +7,8 @@ Run it pinned to one core for the one-core figure:
 
     taskset -c 0 python benchmarks/bench_bullet.py
 
-``--no-predict`` casts every beam at full length (the rays are otherwise shortened from the
+``--no-raw`` reads the ray results from ``rayTestBatch``'s tuples instead of Bullet's C API
+(``BulletConfig.raw_rays``, ``ssw.bullet.raw_rays``). ``--no-predict`` casts every beam at full length (the rays are otherwise shortened from the
 previous frame, ``BulletConfig.ray_predict``). The separately timed scan repeats the step's
 last frame, so with prediction it is the best case; the control step is the honest figure.
 
@@ -110,6 +111,11 @@ def main() -> int:
         "--no-predict", action="store_true", help="full-length rays only (BulletConfig.ray_predict)"
     )
     ap.add_argument(
+        "--no-raw",
+        action="store_true",
+        help="results through rayTestBatch's tuples, not Bullet's C API (BulletConfig.raw_rays)",
+    )
+    ap.add_argument(
         "--wheel-contact",
         default="sphere",
         choices=WHEEL_CONTACTS,
@@ -123,6 +129,7 @@ def main() -> int:
         ray_predict=not args.no_predict,
         wheel_contact=args.wheel_contact,
         static_tile_m=args.tile_m,
+        raw_rays=not args.no_raw,
     )
     world = World(config=cfg)
     rng = np.random.default_rng(0)
@@ -167,7 +174,7 @@ def main() -> int:
     print(
         f"rays shortened from the previous frame: {'off' if args.no_predict else 'on'}"
         f" ({world.lidar.recast_beams / frames:.1f} beams per frame cast twice);"
-        f" tyre contacts: {args.wheel_contact}"
+        f" tyre contacts: {args.wheel_contact}; ray results: {world.lidar.ray_path}"
     )
     print(f"target: >= 20x real time; load (full rebuild): {np.median(loads) * 1e3:.1f} ms")
     world.close()

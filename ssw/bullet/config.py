@@ -51,6 +51,10 @@ class BulletConfig:
     """Cast each beam first only as far as the previous frame says it reaches, and again over
     the rest only when that returns nothing (``ssw.bullet.lidar``): the same ranges, fewer
     tests. False: one full-length ray per beam."""
+    raw_rays: bool = True
+    """Read the ray results through Bullet's C API (``ssw.bullet.raw_rays``: the same
+    ranges without 13k Python objects per scan) where it is reachable (DIRECT clients of a
+    pybullet build with its symbol table); False, or where it is not: ``rayTestBatch``."""
     mesh_tol_m: float = 5e-4
     """Largest radial error of the polygons that stand for discs and ellipses [m]."""
     static_tile_m: float = 6.0
@@ -104,7 +108,7 @@ class BulletConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise bad(name, "must be an integer >= 1")
-        for name in ("products_of_inertia", "ray_predict"):
+        for name in ("products_of_inertia", "ray_predict", "raw_rays"):
             if not isinstance(getattr(self, name), bool):
                 raise bad(name, "must be true or false")
         if self.wheel_contact not in WHEEL_CONTACTS:

@@ -1,5 +1,11 @@
 """The Hokuyo UTM-30LX in PyBullet: one ``rayTestBatch`` per frame from the laser link's pose.
 
+The batch is Bullet's raycast-batch command, the one ``pybullet.rayTestBatch`` submits; by
+default (``raw``) it is submitted and read through Bullet's C API (``ssw.bullet.raw_rays``),
+which skips the ~13k Python objects ``rayTestBatch`` returns per scan: the same ranges, bit
+for bit, a fifth less time per scan. Where that path is not available (not a DIRECT client,
+another pybullet build) ``rayTestBatch`` itself is called; ``Hokuyo.ray_path`` says which.
+
 The beams are the 2D laser's (``LaserConfig.angles()``: n_beams over the FOV, ends included),
 in the plane of the laser frame, from its origin out to ``range_max``, placed at the laser
 link's current world pose (tilt included). The rays are computed here in world coordinates:
@@ -44,6 +50,7 @@ import pybullet as pb
 from numba import njit
 
 from ssw.bullet.jackal import GROUP_PEDESTRIAN, GROUP_STATIC
+from ssw.bullet.raw_rays import RawRays
 from ssw.sim2d.laser import LaserConfig
 
 #: Collision groups a laser ray can hit.
@@ -121,10 +128,13 @@ class Hokuyo:
         start_m: float,
         threads: int = 1,
         predict: bool = True,
+        raw: bool = True,
     ) -> None:
         """``laser_in_base``: (4, 4) laser frame in the robot's base_link frame; ``start_m``:
         where rays start, out from the focal point [m] (below ``cfg.range_min``);
-        ``predict``: shorten the rays from the previous frame (same ranges, less work)."""
+        ``predict``: shorten the rays from the previous frame (same ranges, less work);
+        ``raw``: read the results through Bullet's C API where it is reachable
+        (``ssw.bullet.raw_rays``; the same ranges, no Python tuples), else ``rayTestBatch``."""
         if not 0.0 <= start_m < cfg.range_min:
             raise ValueError(f"ray start {start_m} m must lie in [0, range_min)")
         self.client = client
@@ -150,6 +160,18 @@ class Hokuyo:
         self._prev_yaw = 0.0
         #: Beams cast a second time since construction (a measure of the prediction).
         self.recast_beams = 0
+        self._raw: RawRays | None = None
+        #: How the rays are cast: 'C API' or 'rayTestBatch' (with the reason when raw failed).
+        self.ray_path = "rayTestBatch"
+        if raw:
+            self._raw, why = RawRays.open(client)
+            self.ray_path = "C API" if self._raw is not None else f"rayTestBatch ({why})"
+
+    def _fractions(self, frm: np.ndarray, to: np.ndarray) -> np.ndarray:
+        """Hit fractions (n,) of one batch of rays (1.0 exactly: no hit)."""
+        if self._raw is not None:
+            return self._raw.fractions(frm, to, self.threads, RAY_MASK)
+        return _cast_fractions(self.client, self.threads, frm, to)
 
     def forget(self) -> None:
         """Drop the previous frame (the robot was placed anew): the next frame casts full rays."""
@@ -170,7 +192,7 @@ class Hokuyo:
             self._from, self._to, self._wdirs, reach, self._dirs, np.ascontiguousarray(base_R),
             o, self.start_m, prev, lo, hi, add, self._range,
         )  # fmt: skip
-        frac = _cast_fractions(self.client, self.threads, self._from, self._to)
+        frac = self._fractions(self._from, self._to)
         # A miss reports hit fraction 1.0 exactly: a full-length ray then reads range_max.
         np.subtract(reach, self.start_m, out=out)
         out *= frac
@@ -185,7 +207,7 @@ class Hokuyo:
                 frm += o
                 to = wd * self._range
                 to += o
-                f2 = _cast_fractions(self.client, self.threads, frm, to)
+                f2 = self._fractions(frm, to)
                 out[again] = r0 + f2 * (self._range - r0)
         if self.predict:
             if self._prev is None:

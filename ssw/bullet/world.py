@@ -201,6 +201,7 @@ class World:
             self._ray_start_m,
             self.cfg.ray_threads,
             self.cfg.ray_predict,
+            self.cfg.raw_rays,
         )
         self.static = build_static_body(
             c,
