@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from ssw.scene import Box, Circle, Polygon, RobotSpec, Scene, Wall
+from ssw.scene import Box, Circle, PedestrianSpec, Polygon, RobotSpec, Scene, Wall
 from ssw.sim2d import LaserConfig
 
 #: The laser without noise or dropouts: exact ranges.
@@ -50,7 +50,33 @@ def mixed_scene() -> Scene:
     )
 
 
+def mixed_with_crossing(n: int, x0: float, dx: float, radius: float, speed: float) -> Scene:
+    """``mixed_scene`` with n looping pedestrians (every shape in turn) crossing y = 0 in
+    front of its walls, the i-th at x = x0 + i dx, alternately from y = -2.5 and +2.5."""
+    base = mixed_scene()
+    peds = tuple(
+        PedestrianSpec(
+            start=(x0 + dx * i, -2.5 if i % 2 else 2.5),
+            waypoints=((x0 + dx * i, 2.5 if i % 2 else -2.5),),
+            radius=radius,
+            pref_speed=speed,
+            shape=("circle", "ellipse", "box", "legs")[i % 4],
+            loop=True,
+        )
+        for i in range(n)
+    )
+    return Scene(
+        robot=base.robot,
+        obstacles=base.obstacles,
+        pedestrians=peds,
+        bounds=base.bounds,
+        name="crossing in front of walls",
+    )
+
+
 @pytest.fixture(scope="session")
 def kit() -> SimpleNamespace:
     """The helpers above for the test modules (conftest is not importable as a module)."""
-    return SimpleNamespace(exact=EXACT, rng=rng, empty=empty_scene, mixed=mixed_scene)
+    return SimpleNamespace(
+        exact=EXACT, rng=rng, empty=empty_scene, mixed=mixed_scene, crossing=mixed_with_crossing
+    )

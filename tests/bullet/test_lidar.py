@@ -122,27 +122,8 @@ def test_rays_shortened_from_the_previous_frame_give_the_full_rays_ranges(kit):
     spinning, with pedestrians crossing in front of far walls (beams that jump from near to
     far must be cast twice) and after a reload."""
     from ssw.bullet import BulletConfig
-    from ssw.scene import PedestrianSpec
 
-    base = kit.mixed()
-    peds = tuple(
-        PedestrianSpec(
-            start=(1.5 + 0.8 * i, -2.5 if i % 2 else 2.5),
-            waypoints=((1.5 + 0.8 * i, 2.5 if i % 2 else -2.5),),
-            radius=0.25,
-            pref_speed=1.4,
-            shape=("circle", "ellipse", "box", "legs")[i % 4],
-            loop=True,
-        )
-        for i in range(4)
-    )
-    scene = Scene(
-        robot=base.robot,
-        obstacles=base.obstacles,
-        pedestrians=peds,
-        bounds=base.bounds,
-        name="crossing in front of walls",
-    )
+    scene = kit.crossing(4, 1.5, 0.8, 0.25, 1.4)
     worlds = [World(laser=EXACT, config=BulletConfig(ray_predict=p)) for p in (True, False)]
     try:
         for w in worlds:

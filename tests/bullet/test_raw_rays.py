@@ -13,28 +13,13 @@ import pytest
 
 from ssw.bullet import BulletConfig, BulletWorldError, World
 from ssw.bullet.raw_rays import MAX_RAYS, RawRays, elf_symbols
-from ssw.scene import PedestrianSpec, Scene
+from ssw.scene import Scene
 
 LINUX_X86 = sys.platform == "linux" and platform.machine() == "x86_64"
 
 
 def crowded(kit) -> Scene:
-    base = kit.mixed()
-    peds = tuple(
-        PedestrianSpec(
-            start=(1.0 + 0.7 * i, -2.5 if i % 2 else 2.5),
-            waypoints=((1.0 + 0.7 * i, 2.5 if i % 2 else -2.5),),
-            radius=0.3,
-            pref_speed=1.2,
-            shape=("circle", "ellipse", "box", "legs")[i % 4],
-            loop=True,
-        )
-        for i in range(6)
-    )
-    return Scene(
-        robot=base.robot, obstacles=base.obstacles, pedestrians=peds, bounds=base.bounds,
-        name="mixed with a crossing crowd",
-    )  # fmt: skip
+    return kit.crossing(6, 1.0, 0.7, 0.3, 1.2)
 
 
 @pytest.mark.skipif(not LINUX_X86, reason="the C API path is built for 64-bit Linux wheels")
