@@ -12,7 +12,7 @@ Run it pinned to one core for the one-core figure:
 previous frame, ``BulletConfig.ray_predict``). The separately timed scan repeats the step's
 last frame, so with prediction it is the best case; the control step is the honest figure.
 
-Printed: ms per scan (rayTestBatch + conversion), ms per control step (0.05 s: 2 scans,
+Printed: ms per scan (the ray batch + reading its results), ms per control step (0.05 s: 2 scans,
 12 physics substeps at 240 Hz, crowd, contacts, noise, state) and the real-time factor
 0.05 s / step time, as the median and the best of --chunks timed chunks, in wall time and in
 this process's CPU time. On a shared machine the median counts time the core spent on other
@@ -100,7 +100,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--chunks", type=int, default=40, help="timed chunks of control steps")
     ap.add_argument("--chunk", type=int, default=20, help="control steps per chunk")
-    ap.add_argument("--threads", type=int, default=1, help="rayTestBatch threads")
+    ap.add_argument("--threads", type=int, default=1, help="threads of each ray batch")
     ap.add_argument(
         "--tile-m",
         type=float,
