@@ -8,12 +8,13 @@ Run it pinned to one core for the one-core figure:
     taskset -c 0 python benchmarks/bench_bullet.py
 
 ``--no-raw`` reads the ray results from ``rayTestBatch``'s tuples instead of Bullet's C API
-(``BulletConfig.raw_rays``, ``ssw.bullet.raw_rays``). ``--no-predict`` casts every beam at full length (the rays are otherwise shortened from the
-previous frame, ``BulletConfig.ray_predict``). The separately timed scan repeats the step's
-last frame, so with prediction it is the best case; the control step is the honest figure.
+(``BulletConfig.raw_rays``, ``ssw.bullet.raw_rays``). ``--no-predict`` casts every beam at
+full length (the rays are otherwise shortened from the previous frame,
+``BulletConfig.ray_predict``). The separately timed scan repeats the step's last frame, so
+with prediction it is the best case; the control step is the honest figure.
 
-Printed: ms per scan (the ray batch + reading its results), ms per control step (0.05 s: 2 scans,
-12 physics substeps at 240 Hz, crowd, contacts, noise, state) and the real-time factor
+Printed: ms per scan (the ray batch + reading its results), ms per control step (0.05 s:
+2 scans, 12 physics substeps at 240 Hz, crowd, contacts, noise, state) and the real-time factor
 0.05 s / step time, as the median and the best of --chunks timed chunks, in wall time and in
 this process's CPU time. On a shared machine the median counts time the core spent on other
 processes (the wall time) or in caches they evicted (CPU time); the best chunk is the figure

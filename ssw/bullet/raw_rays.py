@@ -146,7 +146,8 @@ class RawRays:
         if rays._handle() is None:
             return None, f"client {client} is not a DIRECT client"
         # Self-test: one batch through both paths (rays that miss and hit the floor box or
-        # whatever the client holds) must give the same fractions and status.
+        # whatever the client holds) must give the same fractions; its status is the one
+        # every later batch must report.
         frm = np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 0.5], [100.0, 100.0, 100.0]])
         to = np.array([[0.0, 0.0, -0.5], [3.0, 4.0, 0.5], [100.0, 100.0, 101.0]])
         expect = np.array([h[2] for h in pb.rayTestBatch(frm, to, physicsClientId=client)])

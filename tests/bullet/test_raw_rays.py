@@ -16,20 +16,24 @@ from ssw.bullet.raw_rays import MAX_RAYS, RawRays, elf_symbols
 from ssw.scene import Scene
 
 LINUX_X86 = sys.platform == "linux" and platform.machine() == "x86_64"
+#: The C API path is asserted where the project's wheels are built: 64-bit Linux.
+needs_c_api = pytest.mark.skipif(
+    not LINUX_X86, reason="the C API path is built for 64-bit Linux wheels"
+)
 
 
 def crowded(kit) -> Scene:
     return kit.crossing(6, 1.0, 0.7, 0.3, 1.2)
 
 
-@pytest.mark.skipif(not LINUX_X86, reason="the C API path is built for 64-bit Linux wheels")
+@needs_c_api
 def test_the_c_api_is_reached_for_direct_worlds(world, kit):
     """On the Linux wheel the project installs, every DIRECT world takes the C API path."""
     world.load(kit.empty(), kit.rng())
     assert world.lidar.ray_path == "C API"
 
 
-@pytest.mark.skipif(not LINUX_X86, reason="the C API path is built for 64-bit Linux wheels")
+@needs_c_api
 def test_fractions_equal_raytestbatch_for_random_rays(world, kit):
     world.load(crowded(kit), kit.rng(0))
     for _ in range(5):
@@ -53,7 +57,7 @@ def test_fractions_equal_raytestbatch_for_random_rays(world, kit):
         rays.fractions(np.zeros((MAX_RAYS + 1, 3)), np.ones((MAX_RAYS + 1, 3)), 1, -1)
 
 
-@pytest.mark.skipif(not LINUX_X86, reason="the C API path is built for 64-bit Linux wheels")
+@needs_c_api
 def test_scans_identical_with_and_without_the_c_api(kit):
     scene = crowded(kit)
     worlds = [World(laser=kit.exact, config=BulletConfig(raw_rays=r)) for r in (True, False)]
@@ -83,7 +87,7 @@ def test_refused_for_clients_it_cannot_trust():
     assert rays is None and why
 
 
-@pytest.mark.skipif(not LINUX_X86, reason="the C API path is built for 64-bit Linux wheels")
+@needs_c_api
 def test_a_disconnected_client_raises_instead_of_reading_freed_memory():
     cid = pb.connect(pb.DIRECT)
     rays, why = RawRays.open(cid)
