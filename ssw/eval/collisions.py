@@ -1,0 +1,142 @@
+"""How an episode's collision happened: what was hit, from where, and who closed the gap.
+
+A collision's last state says which pedestrian (or obstacle) the robot touched; this module
+reads the contact geometry from it, so a report can tell a policy that drives into people
+from one that is run into:
+
+- ``bearing_deg``: direction of the pedestrian hit, in the robot frame (0 ahead, +90 left);
+  ``blind``: outside the laser's field of view (|bearing| > fov / 2: 135 deg for the
+  UTM-30LX), where a laser-only policy cannot see it coming;
+- ``speed_mps``: the robot's achieved speed at contact, ``mean_speed_mps`` over the last
+  ``window_s`` before it;
+- ``robot_closing_mps`` / ``ped_closing_mps``: how fast the robot moved toward the pedestrian
+  and the pedestrian toward the robot at contact (velocity components along the line between
+  them, positive: approaching); ``ped_driven``: the pedestrian closed faster than the robot.
+
+Pedestrians in ``ssw.crowd`` ignore the robot (the paper's setting), so some collisions are
+theirs; the clairvoyant planner (``ssw.policies.oracle``) bounds how many cannot be avoided.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ssw.types import EpisodeRecord, Outcome
+
+#: The UTM-30LX's field of view [deg] (DESIGN.md §4; ``LaserConfig.fov_rad``).
+DEFAULT_FOV_DEG = 270.0
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The geometry of one collision (module doc); pedestrian fields are NaN for obstacles."""
+
+    with_: str  # "pedestrian" | "obstacle"
+    bearing_deg: float
+    blind: bool
+    speed_mps: float
+    mean_speed_mps: float
+    robot_closing_mps: float
+    ped_closing_mps: float
+
+    @property
+    def ped_driven(self) -> bool:
+        return self.ped_closing_mps > self.robot_closing_mps
+
+
+def contact_of(
+    record: EpisodeRecord, fov_deg: float = DEFAULT_FOV_DEG, window_s: float = 0.5
+) -> Contact | None:
+    """The contact that ended ``record`` (None when it did not end in a collision)."""
+    if record.outcome != Outcome.COLLISION or not record.states:
+        return None
+    last = record.states[-1]
+    n_last = max(1, int(round(window_s / record.scene.dt)))
+    mean_speed = float(np.mean([s.velocity[0] for s in record.states[-n_last:]]))
+    speed = float(last.velocity[0])
+    with_ = last.collided_with or "obstacle"
+    nan = math.nan
+    if with_ != "pedestrian" or not np.any(last.ped_active):
+        return Contact("obstacle", nan, False, speed, mean_speed, nan, nan)
+    x, y, th = (float(v) for v in last.pose)
+    gap = np.hypot(last.ped_pos[:, 0] - x, last.ped_pos[:, 1] - y) - last.ped_radius
+    gap = np.where(last.ped_active, gap, np.inf)
+    j = int(np.argmin(gap))
+    u = last.ped_pos[j] - (x, y)
+    norm = float(np.hypot(*u))
+    u = u / norm if norm > 0.0 else np.array([math.cos(th), math.sin(th)])
+    bearing = math.degrees(math.remainder(math.atan2(u[1], u[0]) - th, math.tau))
+    robot_v = speed * np.array([math.cos(th), math.sin(th)])
+    return Contact(
+        "pedestrian",
+        bearing,
+        abs(bearing) > 0.5 * fov_deg,
+        speed,
+        mean_speed,
+        float(robot_v @ u),
+        float(-(last.ped_vel[j] @ u)),
+    )
+
+
+@dataclass(frozen=True)
+class CollisionSummary:
+    """Collisions of a set of episodes, by what was hit and how (fractions of pedestrian ones)."""
+
+    episodes: int
+    collisions: int
+    with_pedestrians: int
+    blind: float  # of the pedestrian collisions: hit from outside the laser's view
+    side: float  # ... from 45-135 deg either side
+    median_speed_mps: float  # robot speed at contact, all collisions
+    fast: float  # of all collisions: robot at >= 1 m/s at contact
+    ped_driven: float  # of the pedestrian collisions: the pedestrian closed faster
+
+    def row(self) -> list[str]:
+        pct = lambda f: "–" if math.isnan(f) else f"{100 * f:.0f} %"  # noqa: E731
+        speed = "–" if math.isnan(self.median_speed_mps) else f"{self.median_speed_mps:.2f}"
+        return [
+            str(self.episodes),
+            str(self.collisions),
+            str(self.with_pedestrians),
+            pct(self.blind),
+            pct(self.side),
+            speed,
+            pct(self.fast),
+            pct(self.ped_driven),
+        ]
+
+
+HEADER = [
+    "episodes",
+    "collisions",
+    "with pedestrians",
+    "hit from the blind sector",
+    "hit from the side (45-135 deg)",
+    "robot speed at contact [m/s], median",
+    "robot at >= 1 m/s",
+    "pedestrian closed faster",
+]
+
+
+def summarize(episodes: int, contacts: Iterable[Contact | None]) -> CollisionSummary:
+    """Summary of ``episodes`` episodes whose collision contacts are ``contacts``."""
+    cs = [c for c in contacts if c is not None]
+    peds = [c for c in cs if c.with_ == "pedestrian"]
+
+    def frac(items: Sequence[Contact], test) -> float:
+        return float(np.mean([bool(test(c)) for c in items])) if items else math.nan
+
+    return CollisionSummary(
+        episodes=int(episodes),
+        collisions=len(cs),
+        with_pedestrians=len(peds),
+        blind=frac(peds, lambda c: c.blind),
+        side=frac(peds, lambda c: 45.0 <= abs(c.bearing_deg) <= 135.0),
+        median_speed_mps=float(np.median([c.speed_mps for c in cs])) if cs else math.nan,
+        fast=frac(cs, lambda c: abs(c.speed_mps) >= 1.0),
+        ped_driven=frac(peds, lambda c: c.ped_driven),
+    )
