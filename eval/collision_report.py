@@ -30,15 +30,19 @@ def report(run_dir: Path, methods: list[str], by: str) -> str:
     if not results:
         raise ValueError(f"{path}: no episodes of method(s) {', '.join(methods) or 'any'}")
     groups: dict[tuple[str, str, str], list] = defaultdict(list)
+    first: dict[str, int] = {}  # the records' (canonical) order of suites / groups
     for r in results:
         contact = contact_of(replay(r)) if r.metrics.collision else None
         where = r.suite if by == "suite" else f"{r.suite}/{r.group}"
+        first.setdefault(where, len(first))
         groups[(r.method, r.backend, where)].append(contact)
     lines = [
         "| method | backend | episodes of | " + " | ".join(HEADER) + " |",
         "|" + "---|" * (3 + len(HEADER)),
     ]
-    for (method, backend, where), contacts in sorted(groups.items()):
+    for (method, backend, where), contacts in sorted(
+        groups.items(), key=lambda kv: (kv[0][0], kv[0][1], first[kv[0][2]])
+    ):
         row = summarize(len(contacts), contacts).row()
         lines.append(f"| {method} | {backend} | {where} | " + " | ".join(row) + " |")
     return "\n".join(lines)

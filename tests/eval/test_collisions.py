@@ -101,7 +101,9 @@ def test_summary_counts_and_fractions():
 
 
 def test_report_replays_the_collisions_of_an_eval_run(serial_results, tmp_path):
-    write_results(tmp_path / "records.jsonl", serial_results)
+    # Maps first: the report keeps the file's order of groups, not the alphabetical one.
+    results = sorted(serial_results, key=lambda r: r.suite != "tiny-maps")
+    write_results(tmp_path / "records.jsonl", results)
     text = _report_module().report(tmp_path, ["straight"], "group")
     rows = [line.split(" | ") for line in text.splitlines()[2:]]
     expect = {}
@@ -112,6 +114,9 @@ def test_report_replays_the_collisions_of_an_eval_run(serial_results, tmp_path):
             expect[key] = (n + 1, k + int(r.metrics.collision))
     got = {row[2]: (int(row[3]), int(row[4])) for row in rows}
     assert got == expect
+    order = [f"{r.suite}/{r.group}" for r in results if r.method == "straight"]
+    assert [row[2] for row in rows] == list(dict.fromkeys(order))
+    assert rows[0][2].startswith("tiny-maps/")
     assert sum(k for _, k in got.values()) > 0  # the straight line meets the tiny crowd
 
 
