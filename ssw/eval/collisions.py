@@ -20,15 +20,18 @@ theirs; the clairvoyant planner (``ssw.policies.oracle``) bounds how many cannot
 from __future__ import annotations
 
 import math
+from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from ssw.sim2d.laser import LaserConfig
 from ssw.types import EpisodeRecord, Outcome
 
-#: The UTM-30LX's field of view [deg] (DESIGN.md §4; ``LaserConfig.fov_rad``).
-DEFAULT_FOV_DEG = 270.0
+#: The UTM-30LX's field of view [deg] (270: DESIGN.md §4).
+DEFAULT_FOV_DEG = math.degrees(LaserConfig.fov_rad)
 
 
 @dataclass(frozen=True)
@@ -96,18 +99,21 @@ class CollisionSummary:
     ped_driven: float  # of the pedestrian collisions: the pedestrian closed faster
 
     def row(self) -> list[str]:
-        pct = lambda f: "–" if math.isnan(f) else f"{100 * f:.0f} %"  # noqa: E731
         speed = "–" if math.isnan(self.median_speed_mps) else f"{self.median_speed_mps:.2f}"
         return [
             str(self.episodes),
             str(self.collisions),
             str(self.with_pedestrians),
-            pct(self.blind),
-            pct(self.side),
+            _pct(self.blind),
+            _pct(self.side),
             speed,
-            pct(self.fast),
-            pct(self.ped_driven),
+            _pct(self.fast),
+            _pct(self.ped_driven),
         ]
+
+
+def _pct(f: float) -> str:
+    return "–" if math.isnan(f) else f"{100 * f:.0f} %"
 
 
 HEADER = [
@@ -140,3 +146,38 @@ def summarize(episodes: int, contacts: Iterable[Contact | None]) -> CollisionSum
         fast=frac(cs, lambda c: abs(c.speed_mps) >= 1.0),
         ped_driven=frac(peds, lambda c: c.ped_driven),
     )
+
+
+def collision_table(run_dir: str | Path, methods: Sequence[str] = (), by: str = "suite") -> str:
+    """Markdown table of the collisions of an ``ssw eval`` run directory (its records.jsonl),
+    per method, backend and suite (``by="group"``: per group), in the records' order.
+
+    Each collision episode is replayed (an episode is a pure function of its task) to read
+    its contact; ``methods`` (empty: all) selects the methods.
+    """
+    from ssw.eval.records import read_results
+    from ssw.eval.runner import replay
+
+    path = Path(run_dir) / "records.jsonl"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no records.jsonl (not an ssw eval run directory)")
+    results = [r for r in read_results(path) if not methods or r.method in methods]
+    if not results:
+        raise ValueError(f"{path}: no episodes of method(s) {', '.join(methods) or 'any'}")
+    groups: dict[tuple[str, str, str], list[Contact | None]] = defaultdict(list)
+    first: dict[str, int] = {}  # the records' (canonical) order of suites / groups
+    for r in results:
+        contact = contact_of(replay(r)) if r.metrics.collision else None
+        where = r.suite if by == "suite" else f"{r.suite}/{r.group}"
+        first.setdefault(where, len(first))
+        groups[(r.method, r.backend, where)].append(contact)
+    lines = [
+        "| method | backend | episodes of | " + " | ".join(HEADER) + " |",
+        "|" + "---|" * (3 + len(HEADER)),
+    ]
+    for (method, backend, where), contacts in sorted(
+        groups.items(), key=lambda kv: (kv[0][0], kv[0][1], first[kv[0][2]])
+    ):
+        row = summarize(len(contacts), contacts).row()
+        lines.append(f"| {method} | {backend} | {where} | " + " | ".join(row) + " |")
+    return "\n".join(lines)

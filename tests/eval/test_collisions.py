@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ssw.eval.collisions import contact_of, summarize
+from ssw.eval.collisions import collision_table, contact_of, summarize
 from ssw.eval.records import write_results
 from ssw.scene import RobotSpec, Scene
 from ssw.types import EpisodeRecord, Outcome, WorldState
@@ -104,7 +104,7 @@ def test_report_replays_the_collisions_of_an_eval_run(serial_results, tmp_path):
     # Maps first: the report keeps the file's order of groups, not the alphabetical one.
     results = sorted(serial_results, key=lambda r: r.suite != "tiny-maps")
     write_results(tmp_path / "records.jsonl", results)
-    text = _report_module().report(tmp_path, ["straight"], "group")
+    text = collision_table(tmp_path, ["straight"], "group")
     rows = [line.split(" | ") for line in text.splitlines()[2:]]
     expect = {}
     for r in serial_results:
