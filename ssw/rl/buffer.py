@@ -188,6 +188,10 @@ class ReplayBuffer:
         self.written = 0  # slots written so far (global counter; slot k lives at k % n_slots)
         self._episode: int | None = None  # reset slot of the open episode, None if none open
         self.rng = np.random.default_rng(seed)
+        # Global slot indices of terminated steps (for ``terminal_frac`` sampling): appended as
+        # they are written, rebuilt from ``terminated`` on load, pruned once overwritten.
+        self._terminals = np.zeros(0, dtype=np.int64)
+        self._new_terminals: list[int] = []
         self._table = decode_table(self.max_range)
         #: Build sampled patches on numba's threads (same numbers; for a learner that has the
         #: machine to itself, e.g. the trainer with num_threads > 1).
@@ -270,6 +274,8 @@ class ReplayBuffer:
         self.terminated[i] = bool(terminated)
         self.truncated[i] = bool(truncated)
         self.ep_start[i] = self._episode
+        if terminated:
+            self._new_terminals.append(self.written - 1)
         if terminated or truncated:
             self._episode = None
 
@@ -294,6 +300,33 @@ class ReplayBuffer:
             if got >= batch_size:
                 return np.concatenate(out)[:batch_size]
         raise ValueError("ReplayBuffer.sample: no sampleable transition (too few slots written)")
+
+    def _sample_near_terminal(self, m: int, window: int) -> np.ndarray:
+        """Up to ``m`` global step slots among the last ``window`` steps of episodes that ended
+        terminated (goal or collision), uniformly over (terminal, offset); empty if none."""
+        lo = max(0, self.written - self.n_slots)
+        if self._new_terminals:
+            self._terminals = np.concatenate((self._terminals, self._new_terminals))
+            self._new_terminals = []
+        t = self._terminals
+        if len(t) and t[0] < lo:
+            t = self._terminals = t[t >= lo]
+        if m < 1 or len(t) == 0:
+            return np.zeros(0, dtype=np.int64)
+        out: list[np.ndarray] = []
+        got = 0
+        for _ in range(1000):
+            kt = t[self.rng.integers(0, len(t), size=2 * m)]
+            k = kt - self.rng.integers(0, window, size=2 * m)
+            i = k % self.n_slots
+            start = self.ep_start[kt % self.n_slots]
+            ok = (k >= lo) & self.is_step[i] & (self.ep_start[i] == start)
+            ok &= self._oldest_needed(k, start) >= lo
+            out.append(k[ok])
+            got += int(ok.sum())
+            if got >= m:
+                break
+        return np.concatenate(out)[:m]
 
     def _frame_index(self, end_slot: np.ndarray, start_slot: np.ndarray) -> np.ndarray:
         """Flat frame indices (B, n_frames), oldest first, of the histories ending at the last
@@ -363,13 +396,31 @@ class ReplayBuffer:
         gamma: float,
         n_step: int = 1,
         patches: tuple[tuple[int, int], tuple[int, int]] | None = None,
+        terminal_frac: float = 0.0,
+        terminal_window: int = 10,
     ) -> dict[str, np.ndarray]:
-        """A uniform minibatch of transitions as float32 arrays (keys of ``ssw.rl.ddpg.Batch``).
+        """A minibatch of transitions as float32 arrays (keys of ``ssw.rl.ddpg.Batch``).
 
         ``patches`` = (kernel, stride) of the networks' convolution: ``scan`` / ``next_scan``
         come as their conv patches (``history_patches``), which the DDPG update takes as is.
+
+        Uniform over the held transitions, except that ``terminal_frac`` of the batch (rounded)
+        is drawn from the last ``terminal_window`` steps before terminated transitions (goal or
+        collision), uniformly over (episode end, offset). Why: in the training mixture an
+        episode is ~90 steps and ~1 in 5 ends in a collision, so the -10 steps are ~0.2 % of
+        a uniform batch, and the shipped ego's critic reads Q = -3.3 on average 0-4 steps
+        before a collision whose realised return is -10 (60 crowd-val episodes). No importance
+        weights: it re-weights the critic's regression towards those states (as prioritised
+        replay without its correction). 0 (default): the uniform batch, the same draws as
+        without the option.
         """
-        return self.transitions(self._sample_slots(batch_size), gamma, n_step, patches)
+        if not 0.0 <= terminal_frac < 1.0:
+            raise ValueError(f"terminal_frac must be in [0, 1), got {terminal_frac}")
+        if terminal_window < 1:
+            raise ValueError(f"terminal_window must be >= 1, got {terminal_window}")
+        near = self._sample_near_terminal(int(round(terminal_frac * batch_size)), terminal_window)
+        k = self._sample_slots(batch_size - len(near))
+        return self.transitions(np.concatenate((near, k)), gamma, n_step, patches)
 
     def transitions(
         self,
@@ -473,6 +524,10 @@ class ReplayBuffer:
         self.written = written
         self._episode = None if episode < 0 else episode
         self._n_steps = int(self.is_step[:n].sum())
+        slots = np.flatnonzero(self.terminated[:n] & self.is_step[:n])
+        # global index of ring slot i: the newest k < written with k % n_slots == i
+        self._terminals = np.sort(slots + self.n_slots * ((written - 1 - slots) // self.n_slots))
+        self._new_terminals = []
         self.rng.bit_generator.state = ast.literal_eval(str(data["rng"]))
 
     def end_episode(self) -> None:

@@ -99,6 +99,12 @@ class TrainConfig:
     """Env steps between update rounds."""
     updates_per_round: int = 1
     """Updates per round: the update-to-data ratio is updates_per_round / update_every."""
+    terminal_oversample: float = 0.0
+    """Fraction of each batch drawn from the last ``terminal_window`` steps before episode ends
+    by termination (goal, collision) instead of uniformly (``ReplayBuffer.sample``; 0: the
+    textbook uniform replay). Not in the paper: a re-weighting of the rare -10 / +10 events."""
+    terminal_window: int = 10
+    """Steps before a terminated transition that ``terminal_oversample`` draws from."""
     actor_warmup_updates: int = 0
     """Updates at the start that train only the critic, the actor held fixed. For a run
     initialised from another policy (the social policy from ego): its critic first learns the
@@ -131,6 +137,14 @@ class TrainConfig:
                 raise ValueError(f"TrainConfig.{name} must be >= 0, got {getattr(self, name)}")
         if self.num_threads < 1:
             raise ValueError(f"TrainConfig.num_threads must be >= 1, got {self.num_threads}")
+        if not 0.0 <= self.terminal_oversample < 1.0:
+            raise ValueError(
+                f"TrainConfig.terminal_oversample must be in [0, 1), got {self.terminal_oversample}"
+            )
+        if self.terminal_window < 1:
+            raise ValueError(
+                f"TrainConfig.terminal_window must be >= 1, got {self.terminal_window}"
+            )
 
 
 def _parse_value(text: str) -> Any:

@@ -361,7 +361,14 @@ def train(
                 and c.step % cfg.update_every == 0
             ):
                 for _ in range(cfg.updates_per_round):
-                    batch = buffer.sample(cfg.batch_size, cfg.ddpg.gamma, cfg.n_step, conv)
+                    batch = buffer.sample(
+                        cfg.batch_size,
+                        cfg.ddpg.gamma,
+                        cfg.n_step,
+                        conv,
+                        terminal_frac=cfg.terminal_oversample,
+                        terminal_window=cfg.terminal_window,
+                    )
                     out = agent.update(
                         Batch.from_numpy(batch),
                         update_actor=c.updates >= cfg.actor_warmup_updates,

@@ -302,3 +302,74 @@ def test_buffer_rebuilds_the_envs_observations(env_id):
         np.testing.assert_allclose(out["next_scan"][i], o2["scan"], rtol=0, atol=tol)
         np.testing.assert_array_equal(out["goal"][i], o["goal"])
         np.testing.assert_array_equal(out["next_goal"][i], o2["goal"])
+
+
+def _ends_buffer(capacity, episodes, seed=0):
+    """Episodes of 12-30 steps, alternately terminated and truncated; reward = steps to the
+    episode's end (+1000 in truncated episodes), so a sample's reward says where it lies."""
+    buf = ReplayBuffer(capacity, seed=seed)
+    rng = np.random.default_rng(seed + 1)
+    z = np.zeros((2, NB))
+    for e in range(episodes):
+        n = int(rng.integers(12, 31))
+        term = e % 2 == 0
+        buf.add_reset(z, np.zeros(2), np.zeros(4))
+        for t in range(n):
+            left = n - 1 - t
+            r = float(left if term else 1000 + left)
+            buf.add_step(
+                np.zeros(2),
+                r,
+                term and left == 0,
+                not term and left == 0,
+                z,
+                np.zeros(2),
+                np.zeros(4),
+            )
+    return buf
+
+
+def test_terminal_oversampling_draws_that_share_from_the_last_steps_before_terminations():
+    buf = _ends_buffer(5000, 60)
+    for _ in range(10):
+        r = buf.sample(64, 0.99, terminal_frac=0.25, terminal_window=3)["reward"]
+        near = r[:16]
+        assert set(near.tolist()) <= {0.0, 1.0, 2.0}  # the last 3 steps of terminated episodes
+    # the rest is uniform: over 200 batches, its share of the near-terminal steps is their share
+    rest = np.concatenate(
+        [
+            buf.sample(64, 0.99, terminal_frac=0.25, terminal_window=3)["reward"][16:]
+            for _ in range(200)
+        ]
+    )
+    share = float(np.isin(rest, [0.0, 1.0, 2.0]).mean())
+    expected = 30 * 3 / len(buf)  # 30 terminated episodes, 3 steps each
+    assert abs(share - expected) < 0.02, (share, expected)
+    with pytest.raises(ValueError, match="terminal_frac"):
+        buf.sample(8, 0.99, terminal_frac=1.0)
+    with pytest.raises(ValueError, match="terminal_window"):
+        buf.sample(8, 0.99, terminal_frac=0.5, terminal_window=0)
+
+
+def test_terminal_oversampling_off_gives_the_uniform_draws():
+    a, b = _ends_buffer(5000, 20, seed=3), _ends_buffer(5000, 20, seed=3)
+    sa, sb = a.sample(32, 0.99), b.sample(32, 0.99, terminal_frac=0.0)
+    for key in sa:
+        np.testing.assert_array_equal(sa[key], sb[key])
+
+
+def test_terminal_oversampling_after_ring_wrap_and_reload(tmp_path):
+    buf = _ends_buffer(400, 120, seed=5)  # 500 slots, ~2,600 written: wraps several times
+    assert buf.written > 4 * buf.n_slots
+    buf.save(tmp_path / "replay.npz")
+    other = ReplayBuffer(400, seed=77)
+    other.load(tmp_path / "replay.npz")
+    sa = buf.sample(32, 0.99, terminal_frac=0.5, terminal_window=4)
+    sb = other.sample(32, 0.99, terminal_frac=0.5, terminal_window=4)
+    np.testing.assert_array_equal(sa["reward"], sb["reward"])
+    assert set(sa["reward"][:16].tolist()) <= {0.0, 1.0, 2.0, 3.0}
+    # the terminal index is rebuilt from the arrays: the same live global slots
+    np.testing.assert_array_equal(other._terminals, buf._terminals)
+    assert len(buf._terminals) >= 8
+    assert (buf._terminals >= buf.written - buf.n_slots).all()
+    assert other.terminated[other._terminals % other.n_slots].all()

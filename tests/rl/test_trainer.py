@@ -156,6 +156,12 @@ def test_config_overrides_and_errors(tmp_path):
         load_train_config(bad)
     with pytest.raises(ConfigError, match="batch_size"):
         load_train_config(None, ["batch_size=0"])
+    cfg = load_train_config(None, ["terminal_oversample=0.25", "terminal_window=6"])
+    assert (cfg.terminal_oversample, cfg.terminal_window) == (0.25, 6)
+    with pytest.raises(ConfigError, match="terminal_oversample"):
+        load_train_config(None, ["terminal_oversample=1.0"])
+    with pytest.raises(ConfigError, match="terminal_window"):
+        load_train_config(None, ["terminal_window=0"])
 
 
 def test_domain_randomisation_reaches_the_training_env_only(tmp_path):
