@@ -5,6 +5,11 @@ replay is the episode) and reads the contact from its last state: hit from the l
 sector or the side, the robot's speed at contact, whether the pedestrian closed faster.
 
     python eval/collision_report.py RUN_DIR [--methods ego,social] [--by suite|group]
+        [--stop-before 10,20]
+
+--stop-before K,...: for each K, how many collisions a stop K control steps (K x 0.05 s)
+before the contact would have avoided (the episode's commands replayed up to then, then
+(0, 0) held for 2 s): whether the brake was within reach.
 
 RUN_DIR is an ``ssw eval --out`` directory (its records.jsonl). Prints Markdown.
 """
@@ -24,9 +29,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("run_dir", type=Path)
     ap.add_argument("--methods", help="only these methods (comma-separated)")
     ap.add_argument("--by", choices=("suite", "group"), default="suite")
+    ap.add_argument("--stop-before", help="control-step counts K (comma-separated)")
     a = ap.parse_args(argv)
     try:
-        print(collision_table(a.run_dir, parse_list(a.methods), a.by))
+        stop = [int(k) for k in parse_list(a.stop_before)]
+        print(collision_table(a.run_dir, parse_list(a.methods), a.by, stop))
     except (OSError, ValueError) as e:
         print(f"collision_report: error: {str(e).splitlines()[0]}", file=sys.stderr)
         return 1

@@ -15,10 +15,16 @@ from one that is run into:
 
 Pedestrians in ``ssw.crowd`` ignore the robot (the paper's setting), so some collisions are
 theirs; the clairvoyant planner (``ssw.policies.oracle``) bounds how many cannot be avoided.
+
+``stop_avoids`` asks a narrower question of one collision: had the robot stopped ``k`` control
+steps before the contact (its own commands replayed up to then, then (0, 0) held for 2 s,
+under the robot's deceleration limits), would it have been hit anyway? A policy whose
+collisions a late stop avoids had the brake within reach and did not use it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
@@ -27,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ssw.eval.records import EpisodeResult
 from ssw.sim2d.laser import LaserConfig
 from ssw.types import EpisodeRecord, Outcome
 
@@ -83,6 +90,53 @@ def contact_of(
         float(robot_v @ u),
         float(-(last.ped_vel[j] @ u)),
     )
+
+
+class _CommandsThenStop:
+    """Replays recorded (v [m/s], omega [rad/s]) commands, then commands a stop."""
+
+    privileged = False
+
+    def __init__(self, commands: np.ndarray, upto: int) -> None:
+        self.commands, self.upto, self._t = np.asarray(commands, dtype=np.float64), upto, 0
+
+    def reset(self, scene_info: dict) -> None:
+        self._t = 0
+
+    def act(self, obs: dict) -> np.ndarray:
+        t, self._t = self._t, self._t + 1
+        return self.commands[t] if t < self.upto else np.zeros(2)
+
+
+def stop_avoids(
+    result: EpisodeResult, record: EpisodeRecord, steps_before: int, hold_s: float = 2.0
+) -> bool | None:
+    """Would stopping ``steps_before`` control steps before the contact have avoided the
+    collision that ended ``record`` (the replay of ``result``)? True when the replay of its
+    commands up to then, followed by (0, 0) for ``hold_s`` [s], ends without a collision;
+    None when the episode was not longer than ``steps_before`` steps (nothing to replay) or
+    did not end in a collision."""
+    from ssw.eval.runner import _env, run_episode, task_of
+
+    if steps_before < 0 or hold_s <= 0.0:
+        raise ValueError(
+            f"stop_avoids: need steps_before >= 0 and hold_s > 0, got {steps_before}, {hold_s}"
+        )
+    n = len(record.commands)
+    if record.outcome != Outcome.COLLISION or n <= steps_before:
+        return None
+    task = task_of(result)
+    upto = n - steps_before
+    scene = dataclasses.replace(record.scene, time_limit_s=upto * record.scene.dt + hold_s)
+    again = run_episode(
+        _env(task.spec.generator, task.backend),
+        _CommandsThenStop(record.commands, upto),
+        scene,
+        "stop",
+        task.backend,
+        task.condition.perturb,
+    )
+    return again.outcome != Outcome.COLLISION
 
 
 @dataclass(frozen=True)
@@ -148,12 +202,19 @@ def summarize(episodes: int, contacts: Iterable[Contact | None]) -> CollisionSum
     )
 
 
-def collision_table(run_dir: str | Path, methods: Sequence[str] = (), by: str = "suite") -> str:
+def collision_table(
+    run_dir: str | Path,
+    methods: Sequence[str] = (),
+    by: str = "suite",
+    stop_before: Sequence[int] = (),
+) -> str:
     """Markdown table of the collisions of an ``ssw eval`` run directory (its records.jsonl),
     per method, backend and suite (``by="group"``: per group), in the records' order.
 
     Each collision episode is replayed (an episode is a pure function of its task) to read
-    its contact; ``methods`` (empty: all) selects the methods.
+    its contact; ``methods`` (empty: all) selects the methods. Each ``stop_before`` step
+    count k adds a column: of the collisions of episodes longer than k steps, how many a stop
+    k steps before the contact avoids (``stop_avoids``).
     """
     from ssw.eval.records import read_results
     from ssw.eval.runner import replay
@@ -165,19 +226,30 @@ def collision_table(run_dir: str | Path, methods: Sequence[str] = (), by: str = 
     if not results:
         raise ValueError(f"{path}: no episodes of method(s) {', '.join(methods) or 'any'}")
     groups: dict[tuple[str, str, str], list[Contact | None]] = defaultdict(list)
+    stops: dict[tuple[str, str, str], list[list[bool | None]]] = defaultdict(list)
     first: dict[str, int] = {}  # the records' (canonical) order of suites / groups
     for r in results:
-        contact = contact_of(replay(r)) if r.metrics.collision else None
+        record = replay(r) if r.metrics.collision else None
+        contact = contact_of(record) if record is not None else None
         where = r.suite if by == "suite" else f"{r.suite}/{r.group}"
         first.setdefault(where, len(first))
         groups[(r.method, r.backend, where)].append(contact)
+        if record is not None and stop_before:
+            stops[(r.method, r.backend, where)].append(
+                [stop_avoids(r, record, k) for k in stop_before]
+            )
+    header = HEADER + [f"avoided by a stop {k} steps before" for k in stop_before]
     lines = [
-        "| method | backend | episodes of | " + " | ".join(HEADER) + " |",
-        "|" + "---|" * (3 + len(HEADER)),
+        "| method | backend | episodes of | " + " | ".join(header) + " |",
+        "|" + "---|" * (3 + len(header)),
     ]
-    for (method, backend, where), contacts in sorted(
+    for key, contacts in sorted(
         groups.items(), key=lambda kv: (kv[0][0], kv[0][1], first[kv[0][2]])
     ):
         row = summarize(len(contacts), contacts).row()
+        for j in range(len(stop_before)):
+            told = [s[j] for s in stops.get(key, []) if s[j] is not None]
+            row.append(f"{sum(told)} of {len(told)}" if told else "–")
+        method, backend, where = key
         lines.append(f"| {method} | {backend} | {where} | " + " | ".join(row) + " |")
     return "\n".join(lines)

@@ -120,6 +120,37 @@ def test_report_replays_the_collisions_of_an_eval_run(serial_results, tmp_path):
     assert sum(k for _, k in got.values()) > 0  # the straight line meets the tiny crowd
 
 
+def test_stop_counterfactual_replays_the_commands(serial_results, tmp_path):
+    from ssw.eval.collisions import stop_avoids
+    from ssw.eval.runner import replay
+
+    hits = [r for r in serial_results if r.method == "straight" and r.metrics.collision]
+    assert hits
+    r = hits[0]
+    record = replay(r)
+    n = len(record.commands)
+    assert stop_avoids(r, record, 0) is False  # all its commands again: the same contact
+    assert stop_avoids(r, record, n) is None  # nothing to replay before the stop
+    # a stop from the first step: the robot never moves, so only a pedestrian can reach it
+    assert stop_avoids(r, record, n - 1) in (True, False)
+    with pytest.raises(ValueError, match="steps_before"):
+        stop_avoids(r, record, -1)
+    write_results(tmp_path / "records.jsonl", serial_results)
+    text = collision_table(tmp_path, ["straight"], "group", stop_before=[0, 3])
+    lines = text.splitlines()
+    assert lines[0].endswith(
+        "| avoided by a stop 0 steps before | avoided by a stop 3 steps before |"
+    )
+    for row in (line.split(" | ") for line in lines[2:]):
+        k = int(row[4])
+        if k == 0:
+            assert row[-2:] == ["–", "– |"]
+        else:
+            assert row[-2] == f"0 of {k}"  # a stop at the contact step avoids nothing
+            m, _, of = row[-1].rstrip(" |").partition(" of ")
+            assert 0 <= int(m) <= int(of) <= k
+
+
 def test_report_errors_name_the_file(tmp_path, capsys):
     mod = _report_module()
     assert mod.main([str(tmp_path / "nowhere")]) == 1
