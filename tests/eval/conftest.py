@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import pytest
 
 from ssw.eval.conditions import parse_condition
@@ -39,3 +42,17 @@ def serial_results():
     from ssw.eval.parallel import run_tasks
 
     return run_tasks(small_tasks(), workers=1)
+
+
+@pytest.fixture
+def eval_script():
+    """Loader of a script in eval/ as a module (its ``main(argv)`` is what the tests call)."""
+
+    def load(name: str):
+        path = Path(__file__).resolve().parents[2] / "eval" / f"{name}.py"
+        spec = importlib.util.spec_from_file_location(name, path)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return mod
+
+    return load

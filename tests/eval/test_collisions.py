@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
 from pathlib import Path
 
@@ -15,15 +14,6 @@ from ssw.scene import RobotSpec, Scene
 from ssw.types import EpisodeRecord, Outcome, WorldState
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def _report_module():
-    spec = importlib.util.spec_from_file_location(
-        "collision_report", ROOT / "eval" / "collision_report.py"
-    )
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _state(v: float, ped_xy, ped_v, with_: str | None, theta: float = 0.0) -> WorldState:
@@ -151,8 +141,8 @@ def test_stop_counterfactual_replays_the_commands(serial_results, tmp_path):
             assert 0 <= int(m) <= int(of) <= k
 
 
-def test_report_errors_name_the_file(tmp_path, capsys):
-    mod = _report_module()
+def test_report_errors_name_the_file(tmp_path, capsys, eval_script):
+    mod = eval_script("collision_report")
     assert mod.main([str(tmp_path / "nowhere")]) == 1
     err = capsys.readouterr().err.strip()
     assert err.startswith("collision_report: error:") and "records.jsonl" in err

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -21,15 +20,6 @@ from ssw.rl.checkpoint import CheckpointError
 
 ROOT = Path(__file__).resolve().parents[2]
 EGO = ROOT / "assets" / "policies" / "ego" / "policy.pt"
-
-
-def _report_module():
-    spec = importlib.util.spec_from_file_location(
-        "critic_report", ROOT / "eval" / "critic_report.py"
-    )
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def test_discounted_returns():
@@ -120,8 +110,8 @@ def test_a_checkpoint_without_a_critic_is_a_clear_error(traj, tmp_path):
         collect(EGO, "crowd-val", 0)
 
 
-def test_report_cli_errors_in_one_line(tmp_path, capsys):
-    mod = _report_module()
+def test_report_cli_errors_in_one_line(tmp_path, capsys, eval_script):
+    mod = eval_script("critic_report")
     assert mod.main([str(tmp_path / "missing.pt"), "--per-group", "1"]) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "missing.pt" in err
