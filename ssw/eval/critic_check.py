@@ -21,6 +21,7 @@ checkpoint's own critic, or a fine-tune of it).
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -116,6 +117,7 @@ def collect(
     from ssw.eval.runner import EpisodeTask, make_env, run_episode, task_scene
     from ssw.eval.suites import episode_specs, get_suite, resize
     from ssw.policies.ddpg import DDPGPolicy
+    from ssw.task.action import paper_action_to_cmd
 
     if per_group < 1:
         raise ValueError(f"per_group must be >= 1, got {per_group}")
@@ -134,7 +136,7 @@ def collect(
         def act(self, obs: dict[str, Any]) -> np.ndarray:
             a = policy.paper_action(obs)
             steps.append((np.asarray(obs["scan"], np.float16), np.asarray(obs["goal"]), a))
-            return policy.act(obs)
+            return paper_action_to_cmd(a, policy.robot)  # = policy.act(obs), one forward
 
     envs: dict[str, Any] = {}
     ret, left, coll, ep = [], [], [], []
@@ -196,8 +198,10 @@ def imminent(traj: Trajectories, horizon: int = 10) -> np.ndarray:
 
 def front_min_range(traj: Trajectories, half_width_deg: float = 90.0) -> np.ndarray:
     """Minimum range [m] of the newest frame within +-``half_width_deg`` of the heading (N,)."""
+    from ssw.sim2d.laser import LaserConfig
+
     nb = traj.scan.shape[2]
-    fov_deg = 270.0
+    fov_deg = math.degrees(LaserConfig.fov_rad)
     lo = int(round((fov_deg / 2 - half_width_deg) / fov_deg * nb))
     return traj.scan[:, -1, lo : nb - lo].astype(np.float32).min(axis=1)
 
