@@ -17,6 +17,18 @@ matrix product, which is several times faster on the CPU than ``nn.Conv2d`` for 
 (same numbers, tested; the weights are stored as a Conv2d kernel). The goal features
 (and, in the critic, the action) join after the convolution, as in the paper.
 
+Near-range inputs (``NetConfig.near_sectors`` > 0; 0, the default, is the paper's network): a
+departure from the paper, off by default. The newest frame is cut into ``near_sectors`` equal
+sectors of the field of view; per sector, the proximity 1 - min(d, R) / R of its nearest return
+and the closing c = (min(d_lag, R) - min(d, R)) / R against the frame ``near_lag_frames``
+earlier (R = ``near_range_m``; the frames are heading-calibrated, so c includes the robot's own
+motion, which is what matters for a collision). These 2 S features join the trunk features in
+both networks. Why: the shipped ego's critic ranks "a collision within 10 steps" at an AUC of
+0.785 while the newest frame's minimum range ahead alone ranks it at 0.906 (session 12,
+``eval/critic_report.py``): the conv trunk carries the information, the value head does not use
+it. ``expand_near_weights`` widens a checkpoint without the inputs by zero columns, so a
+fine-tune starts from exactly the old function.
+
 The actor outputs a = [a_x, a_y] = action_limit * tanh(.) (the paper's box [-1.5, 1.5]^2). The
 critic Q(o, a) has its own trunk (classic DDPG: actor and critic share nothing).
 """
@@ -63,6 +75,13 @@ class NetConfig:
     """Turn-rate normalisation [rad/s] (the Jackal's limit)."""
     action_limit: float = 1.5
     """Actor output bound: a in [-action_limit, action_limit]^2 (the paper's 1.5)."""
+    near_sectors: int = 0
+    """Sectors of the near-range inputs (module doc; 0: none, the paper's network)."""
+    near_lag_frames: int = 10
+    """Frames between the newest frame and the one the closing features compare it with
+    (10 frames = 0.25 s at 40 Hz)."""
+    near_range_m: float = 5.0
+    """Range [m] beyond which the near-range inputs saturate."""
 
     def __post_init__(self) -> None:
         kt, kb = self.conv_kernel
@@ -78,6 +97,38 @@ class NetConfig:
             raise ValueError(
                 f"NetConfig: pool {self.pool} does not fit the conv output {t_out, b_out}"
             )
+        if self.near_sectors:
+            self._check_near()
+
+    def _check_near(self) -> None:
+        """The near-range inputs are read from the conv patches: they must hold both frames
+        and every beam exactly once in the order of the frame."""
+        kb, sb = self.conv_kernel[1], self.conv_stride[1]
+        where = "NetConfig.near_sectors"
+        if self.near_sectors < 0 or self.n_beams % self.near_sectors:
+            raise ValueError(f"{where} {self.near_sectors} must divide n_beams {self.n_beams}")
+        if not 1 <= self.near_lag_frames < self.n_frames:
+            raise ValueError(
+                f"NetConfig.near_lag_frames must be in [1, {self.n_frames}), "
+                f"got {self.near_lag_frames}"
+            )
+        if not self.near_range_m > 0.0:
+            raise ValueError(f"NetConfig.near_range_m must be > 0, got {self.near_range_m}")
+        if kb < sb or (self.n_beams - kb) % sb:
+            raise ValueError(
+                f"{where}: conv_kernel {self.conv_kernel} / conv_stride {self.conv_stride} "
+                "must tile every beam (kernel >= stride, the last patch ending at the last beam)"
+            )
+        for row in (self.n_frames - 1, self.n_frames - 1 - self.near_lag_frames):
+            _patch_row(row, self)  # raises when no patch holds the row
+
+    def near_features(self) -> int:
+        """Number of near-range inputs (2 per sector)."""
+        return 2 * self.near_sectors
+
+    def features_dim(self) -> int:
+        """Width of the scan features the heads read: trunk + near-range inputs."""
+        return self.trunk_dim + self.near_features()
 
     def conv_out_shape(self) -> tuple[int, int]:
         """(time, beams) of the convolution's output."""
@@ -110,6 +161,57 @@ def scan_patches(scan_m: torch.Tensor, cfg: NetConfig) -> torch.Tensor:
     (kt, kb), (st, sb) = cfg.conv_kernel, cfg.conv_stride
     p = scan_m.unfold(1, kt, st).unfold(2, kb, sb)  # (B, T', N', kt, kb), a view
     return p.reshape(*p.shape[:3], kt * kb)  # the one copy
+
+
+def _patch_row(row: int, cfg: NetConfig) -> tuple[int, int]:
+    """(time patch, row offset inside it) that holds frame ``row`` of o_m."""
+    (kt, _), (st, _) = cfg.conv_kernel, cfg.conv_stride
+    t_out = cfg.conv_out_shape()[0]
+    tp = min(row // st, t_out - 1)
+    off = row - tp * st
+    if not 0 <= off < kt:
+        raise ValueError(
+            f"NetConfig: frame {row} of o_m is in no conv patch (kernel {cfg.conv_kernel}, "
+            f"stride {cfg.conv_stride}); near-range inputs need it"
+        )
+    return tp, off
+
+
+def frame_from_patches(patches: torch.Tensor, row: int, cfg: NetConfig) -> torch.Tensor:
+    """Frame ``row`` of o_m (B, n_beams) [m], read back from ``scan_patches`` (B, T', N', kt kb)."""
+    (_, kb), (_, sb) = cfg.conv_kernel, cfg.conv_stride
+    tp, off = _patch_row(row, cfg)
+    rows = patches[:, tp, :, off * kb : (off + 1) * kb]  # (B, N', kb)
+    # Each patch starts sb beams after the one before: its first sb beams, then the whole last one.
+    return torch.cat((rows[:, :-1, :sb].flatten(1), rows[:, -1, :]), dim=1)
+
+
+def near_range_features(patches: torch.Tensor, cfg: NetConfig) -> torch.Tensor:
+    """The near-range inputs (B, 2 near_sectors) (module doc) from ``scan_patches``."""
+    s, r = cfg.near_sectors, cfg.near_range_m
+    newest = cfg.n_frames - 1
+
+    def sector_min(row: int) -> torch.Tensor:
+        f = frame_from_patches(patches, row, cfg)
+        return f.reshape(f.shape[0], s, -1).amin(dim=-1).clamp(max=r)
+
+    d_now = sector_min(newest)
+    d_lag = sector_min(newest - cfg.near_lag_frames)
+    return torch.cat((1.0 - d_now / r, (d_lag - d_now) / r), dim=-1)
+
+
+def expand_near_weights(state: dict[str, torch.Tensor], cfg: NetConfig) -> dict[str, torch.Tensor]:
+    """An actor's or critic's state dict without near-range inputs, widened for ``cfg``: zero
+    columns for the new inputs in the layer after the trunk (``fc.weight``), so the network
+    computes exactly the function it computed before. Anything else is returned unchanged."""
+    n = cfg.near_features()
+    w = state.get("fc.weight")
+    if not n or w is None or w.ndim != 2:
+        return state
+    t = cfg.trunk_dim
+    out = dict(state)
+    out["fc.weight"] = torch.cat((w[:, :t], w.new_zeros(w.shape[0], n), w[:, t:]), dim=1)
+    return out
 
 
 class ScanTrunk(nn.Module):
@@ -166,6 +268,14 @@ class ScanTrunk(nn.Module):
         return self.encode(scan_patches(scan_m, self.cfg))
 
 
+def scan_features(trunk: ScanTrunk, patches: torch.Tensor) -> torch.Tensor:
+    """What a head reads of the scan: the trunk's features, then the near-range inputs."""
+    h = trunk.encode(patches)
+    if trunk.cfg.near_sectors:
+        h = torch.cat((h, near_range_features(patches, trunk.cfg)), dim=-1)
+    return h
+
+
 def _init_last(layer: nn.Linear, scale: float = 3e-3) -> None:
     """DDPG's final-layer init (Lillicrap et al.: U(-3e-3, 3e-3)) so initial outputs are ~0."""
     nn.init.uniform_(layer.weight, -scale, scale)
@@ -179,7 +289,7 @@ class Actor(nn.Module):
         super().__init__()
         self.cfg = cfg
         self.trunk = ScanTrunk(cfg)
-        self.fc = nn.Linear(cfg.trunk_dim + GOAL_FEATURES, cfg.hidden_dim)
+        self.fc = nn.Linear(cfg.features_dim() + GOAL_FEATURES, cfg.hidden_dim)
         self.out = nn.Linear(cfg.hidden_dim, 2)
         _init_last(self.out)
 
@@ -192,7 +302,7 @@ class Actor(nn.Module):
 
     def preact_from_patches(self, patches: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """The pre-tanh outputs u (B, 2): a = action_limit * tanh(u)."""
-        h = torch.cat((self.trunk.encode(patches), goal_features(goal, self.cfg)), dim=-1)
+        h = torch.cat((scan_features(self.trunk, patches), goal_features(goal, self.cfg)), dim=-1)
         return self.out(F.relu(self.fc(h)))
 
 
@@ -207,13 +317,13 @@ class Critic(nn.Module):
         super().__init__()
         self.cfg = cfg
         self.trunk = ScanTrunk(cfg)
-        self.fc = nn.Linear(cfg.trunk_dim + GOAL_FEATURES + 2, cfg.hidden_dim)
+        self.fc = nn.Linear(cfg.features_dim() + GOAL_FEATURES + 2, cfg.hidden_dim)
         self.out = nn.Linear(cfg.hidden_dim, 1)
         _init_last(self.out)
 
     def features(self, patches: torch.Tensor) -> torch.Tensor:
-        """Trunk features from ``scan_patches(scan)``."""
-        return self.trunk.encode(patches)
+        """Scan features (trunk, then the near-range inputs if any) from ``scan_patches(scan)``."""
+        return scan_features(self.trunk, patches)
 
     def head(self, feats: torch.Tensor, goal: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         h = torch.cat(

@@ -42,6 +42,7 @@ from ssw.rl.buffer import ReplayBuffer
 from ssw.rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from ssw.rl.config import TrainConfig, train_config_from_dict, train_config_to_dict
 from ssw.rl.ddpg import DDPG, Batch
+from ssw.rl.networks import expand_near_weights
 from ssw.rl.noise import ExplorationNoise
 from ssw.rl.rollout import (
     ACTION_LIMIT,
@@ -99,8 +100,15 @@ def load_init_weights(agent: DDPG, path: str) -> None:
     data = load_checkpoint(path)
     if data["kind"] == "policy":
         actor, critic = data["actor"], data["critic"]
+        init_net = data.get("net", {})
     else:
         actor, critic = data["ddpg"]["actor"], data["ddpg"]["critic"]
+        init_net = data.get("config", {}).get("net", {})
+    net = agent.net_cfg
+    if net.near_sectors and not init_net.get("near_sectors", 0):
+        # A checkpoint of the paper's network into one with near-range inputs: zero columns
+        # for the new inputs, so the run starts from exactly the checkpoint's policy and Q.
+        actor, critic = expand_near_weights(actor, net), expand_near_weights(critic, net)
     try:
         agent.load_weights(actor, critic)
     except RuntimeError as e:
