@@ -206,7 +206,7 @@ def expand_near_weights(state: dict[str, torch.Tensor], cfg: NetConfig) -> dict[
     computes exactly the function it computed before. Anything else is returned unchanged."""
     n = cfg.near_features()
     w = state.get("fc.weight")
-    if not n or w is None or w.ndim != 2:
+    if not n or w is None:
         return state
     t = cfg.trunk_dim
     out = dict(state)
@@ -283,7 +283,8 @@ def _init_last(layer: nn.Linear, scale: float = 3e-3) -> None:
 
 
 class Actor(nn.Module):
-    """pi(o) = action_limit * tanh(MLP([trunk(o_m), goal features]))."""
+    """pi(o) = action_limit * tanh(MLP([scan features(o_m), goal features])); the scan features
+    are the trunk's, then the near-range inputs if ``near_sectors`` (``scan_features``)."""
 
     def __init__(self, cfg: NetConfig) -> None:
         super().__init__()
@@ -307,7 +308,8 @@ class Actor(nn.Module):
 
 
 class Critic(nn.Module):
-    """Q(o, a) = MLP([trunk(o_m), goal features, a / action_limit]).
+    """Q(o, a) = MLP([scan features(o_m), goal features, a / action_limit]) (scan features as
+    in ``Actor``).
 
     ``features(patches)`` and ``head(features, goal, action)`` are exposed separately so the
     DDPG update can reuse the trunk features of o for the actor loss (see ``ssw.rl.ddpg``).
