@@ -543,6 +543,15 @@ class JackalBody:
         v = vx * math.cos(theta) + vy * math.sin(theta)
         return (p[0], p[1], theta), (v, ang[2]), np.array(p), R
 
+    def read_pose(self) -> tuple[tuple[float, float, float], np.ndarray, np.ndarray]:
+        """``read()`` without the twist, one PyBullet query fewer (the world's hot path: its
+        twist is the step's mean from poses): ((x, y, theta), position (3,), rotation (3, 3))."""
+        c = self.client
+        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        p, q = pb.multiplyTransforms(pos, orn, self._inv_l, self._inv_ql, physicsClientId=c)
+        R = _quat_matrix(q)
+        return (p[0], p[1], math.atan2(R[1, 0], R[0, 0])), np.array(p), R
+
     def set_wheel_rates(self, left: float, right: float, torque_nm: float) -> None:
         """Velocity-controlled wheels: target rates [rad/s] under a torque limit [N m]."""
         rates = [left if is_left else right for is_left in self.wheel_left]

@@ -50,7 +50,7 @@ import pybullet as pb
 from numba import njit
 
 from ssw.bullet.jackal import GROUP_PEDESTRIAN, GROUP_STATIC
-from ssw.bullet.raw_rays import RawRays
+from ssw.bullet.raw_rays import MAX_RAYS, RawRays
 from ssw.sim2d.laser import LaserConfig
 
 #: Collision groups a laser ray can hit.
@@ -87,16 +87,24 @@ def _cast_fractions(client: int, threads: int, frm: np.ndarray, to: np.ndarray) 
 
 
 @njit(cache=True)
-def _ray_ends(frm, to, wdirs, reach, dirs, R, o, start, prev, lo, hi, add, range_max):
+def _ray_ends(frm, to, wdirs, reach, o, dirs, R, base_pos, origin_b, start, prev, lo, hi, margin,
+              prev_o, range_max):  # fmt: skip
     """One frame's rays in world coordinates, in one pass (numpy took 3x as long: ~85 us).
 
-    wdirs = dirs @ R.T (unit beam directions in the world); frm = o + start * wdirs; reach =
-    how far each beam is cast first [m]: with ``prev`` (the previous frame's ranges, (n,))
-    the largest of prev[i + lo .. i + hi] (beams beyond the FOV: range_max) + ``add``, at most
-    range_max; without (``prev`` of length 0) range_max; to = o + reach * wdirs.
+    o = base_pos + R @ origin_b (the focal point); wdirs = dirs @ R.T (unit beam directions
+    in the world); frm = o + start * wdirs; reach = how far each beam is cast first [m]: with
+    ``prev`` (the previous frame's ranges, (n,)) the largest of prev[i + lo .. i + hi] (beams
+    beyond the FOV: range_max) + |o - prev_o| + ``margin``, at most range_max; without
+    (``prev`` of length 0) range_max; to = o + reach * wdirs.
     """
+    for k in range(3):
+        o[k] = base_pos[k] + (R[k, 0] * origin_b[0] + R[k, 1] * origin_b[1] + R[k, 2] * origin_b[2])
     n = dirs.shape[0]
     have = prev.shape[0] == n
+    add = 0.0
+    if have:
+        ex, ey, ez = o[0] - prev_o[0], o[1] - prev_o[1], o[2] - prev_o[2]
+        add = math.sqrt(ex * ex + ey * ey + ez * ez) + margin
     for i in range(n):
         dx, dy, dz = dirs[i, 0], dirs[i, 1], dirs[i, 2]
         wx = R[0, 0] * dx + R[0, 1] * dy + R[0, 2] * dz
@@ -115,6 +123,34 @@ def _ray_ends(frm, to, wdirs, reach, dirs, R, o, start, prev, lo, hi, add, range
             r = min(m + add, range_max)
         reach[i] = r
         to[i, 0], to[i, 1], to[i, 2] = o[0] + r * wx, o[1] + r * wy, o[2] + r * wz
+
+
+@njit(cache=True)
+def _ranges(out, hits, reach, start, range_max, shortened, wdirs, o, again, r0, frm2, to2):
+    """Ranges [m] from the first rays' hit fractions (hits[:, 0]; 1.0 exactly: no hit, so a
+    full-length ray reads range_max) into ``out``; with ``shortened``, the beams whose short
+    ray missed get their second ray (frm2 / to2 from r0 = reach - _OVERLAP_M to range_max,
+    their indices in ``again``). Returns how many need it."""
+    n_again = 0
+    for i in range(out.shape[0]):
+        f = hits[i, 0]
+        out[i] = (reach[i] - start) * f + start
+        if shortened and f == 1.0 and reach[i] < range_max:
+            r = reach[i] - _OVERLAP_M
+            again[n_again] = i
+            r0[n_again] = r
+            for k in range(3):
+                frm2[n_again, k] = wdirs[i, k] * r + o[k]
+                to2[n_again, k] = wdirs[i, k] * range_max + o[k]
+            n_again += 1
+    return n_again
+
+
+@njit(cache=True)
+def _second_ranges(out, hits, again, r0, n_again, range_max):
+    """The beams cast twice read r0 + fraction * (range_max - r0) [m]."""
+    for j in range(n_again):
+        out[again[j]] = r0[j] + hits[j, 0] * (range_max - r0[j])
 
 
 class Hokuyo:
@@ -148,14 +184,31 @@ class Hokuyo:
         dirs = np.c_[np.cos(ang), np.sin(ang), np.zeros(len(ang))] @ R.T
         self._dirs = dirs
         self._origin = laser_in_base[:3, 3].copy()
+        n = len(dirs)
         self._from = np.empty_like(dirs)
         self._to = np.empty_like(dirs)
         self._wdirs = np.empty_like(dirs)
-        self._reach = np.empty(len(dirs))
+        self._reach = np.empty(n)
+        self._o = np.zeros(3)  # the focal point of the frame being cast [m]
+        # The second rays of the beams whose short ray missed (at most all n of them).
+        self._again = np.empty(n, dtype=np.int64)
+        self._r0 = np.empty(n)
+        self._from2 = np.empty_like(dirs)
+        self._to2 = np.empty_like(dirs)
+        # Hit results, 8 float64 per ray with the fraction first (Bullet's b3RayHitInfo).
+        self._hits = np.zeros((n, 8))
+        self._hits2 = np.zeros((n, 8))
+        # (from, to, hits) of the first and the second batch, and their addresses.
+        self._batches = (
+            (self._from, self._to, self._hits),
+            (self._from2, self._to2, self._hits2),
+        )
+        self._addrs = tuple(tuple(a.ctypes.data for a in b) for b in self._batches)
         self._no_prev = np.empty(0)
         self.predict = bool(predict)
         self._inc = float(ang[1] - ang[0]) if len(ang) > 1 else 1.0
-        self._prev: np.ndarray | None = None  # exact ranges of the previous frame [m]
+        self._prev = np.empty(n)  # exact ranges of the previous frame [m], if _have_prev
+        self._have_prev = False
         self._prev_o = np.zeros(3)
         self._prev_yaw = 0.0
         #: Beams cast a second time since construction (a measure of the prediction).
@@ -163,19 +216,27 @@ class Hokuyo:
         self._raw: RawRays | None = None
         #: How the rays are cast: 'C API' or 'rayTestBatch' (with the reason when raw failed).
         self.ray_path = "rayTestBatch"
-        if raw:
+        if raw and n > MAX_RAYS:
+            self.ray_path = f"rayTestBatch ({n} beams: the C API batch holds {MAX_RAYS})"
+        elif raw:
             self._raw, why = RawRays.open(client)
             self.ray_path = "C API" if self._raw is not None else f"rayTestBatch ({why})"
 
-    def _fractions(self, frm: np.ndarray, to: np.ndarray) -> np.ndarray:
-        """Hit fractions (n,) of one batch of rays (1.0 exactly: no hit)."""
+    def _cast_into(self, first: bool, n: int) -> np.ndarray:
+        """Cast the first n rays of the first (``_from`` / ``_to``) or the second
+        (``_from2`` / ``_to2``) buffers; their hit fractions land in column 0 of the
+        returned ``_hits`` / ``_hits2``."""
+        k = 0 if first else 1
+        frm, to, hits = self._batches[k]
         if self._raw is not None:
-            return self._raw.fractions(frm, to, self.threads, RAY_MASK)
-        return _cast_fractions(self.client, self.threads, frm, to)
+            self._raw.hits_into(*self._addrs[k][:2], n, self.threads, RAY_MASK, self._addrs[k][2])
+        else:
+            hits[:n, 0] = _cast_fractions(self.client, self.threads, frm[:n], to[:n])
+        return hits
 
     def forget(self) -> None:
         """Drop the previous frame (the robot was placed anew): the next frame casts full rays."""
-        self._prev = None
+        self._have_prev = False
 
     def origin(self, base_pos: np.ndarray, base_R: np.ndarray) -> np.ndarray:
         """World position (3,) of the laser's focal point for a base_link pose."""
@@ -184,49 +245,38 @@ class Hokuyo:
     def cast(self, out: np.ndarray, base_pos: np.ndarray, base_R: np.ndarray) -> None:
         """Exact ranges [m] of one frame into ``out`` (n_beams,) float64, for the base_link
         pose (position (3,), rotation (3, 3)) in the world."""
-        o = self.origin(base_pos, base_R)
-        yaw = math.atan2(base_R[1, 0], base_R[0, 0])
-        prev, lo, hi, add = self._prediction(o, yaw)
-        reach = self._reach
+        R = base_R if base_R.flags.c_contiguous else np.ascontiguousarray(base_R)
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        prev, lo, hi = self._prediction(yaw)
+        reach, o = self._reach, self._o
         _ray_ends(
-            self._from, self._to, self._wdirs, reach, self._dirs, np.ascontiguousarray(base_R),
-            o, self.start_m, prev, lo, hi, add, self._range,
+            self._from, self._to, self._wdirs, reach, o, self._dirs, R, base_pos,
+            self._origin, self.start_m, prev, lo, hi, _MARGIN_M, self._prev_o, self._range,
         )  # fmt: skip
-        frac = self._fractions(self._from, self._to)
-        # A miss reports hit fraction 1.0 exactly: a full-length ray then reads range_max.
-        np.subtract(reach, self.start_m, out=out)
-        out *= frac
-        out += self.start_m
-        if len(prev):
-            again = np.flatnonzero((frac == 1.0) & (reach < self._range))
-            if len(again):
-                self.recast_beams += len(again)
-                wd = self._wdirs[again]
-                r0 = reach[again] - _OVERLAP_M
-                frm = wd * r0[:, None]
-                frm += o
-                to = wd * self._range
-                to += o
-                f2 = self._fractions(frm, to)
-                out[again] = r0 + f2 * (self._range - r0)
+        hits = self._cast_into(True, len(reach))
+        n_again = _ranges(
+            out, hits, reach, self.start_m, self._range, len(prev) > 0, self._wdirs, o,
+            self._again, self._r0, self._from2, self._to2,
+        )  # fmt: skip
+        if n_again:
+            self.recast_beams += n_again
+            hits2 = self._cast_into(False, n_again)
+            _second_ranges(out, hits2, self._again, self._r0, n_again, self._range)
         if self.predict:
-            if self._prev is None:
-                self._prev = np.empty_like(out)
             self._prev[:] = out
             self._prev_o[:] = o
             self._prev_yaw = yaw
+            self._have_prev = True
 
-    def _prediction(self, o: np.ndarray, yaw: float) -> tuple[np.ndarray, int, int, float]:
+    def _prediction(self, yaw: float) -> tuple[np.ndarray, int, int]:
         """What ``_ray_ends`` needs to shorten this frame's rays: the previous ranges (length 0:
-        full rays), the beam window [lo, hi] around each beam that bounds its reach, and the
-        margin added to it [m]."""
-        if not self.predict or self._prev is None:
-            return self._no_prev, 0, 0, 0.0
+        full rays) and the beam window [lo, hi] around each beam that bounds its reach (the
+        margin it adds: the laser's displacement since then + ``_MARGIN_M``)."""
+        if not self.predict or not self._have_prev:
+            return self._no_prev, 0, 0
         dyaw = math.remainder(yaw - self._prev_yaw, math.tau)
         if abs(dyaw) > _MAX_DYAW:
-            return self._no_prev, 0, 0, 0.0
+            return self._no_prev, 0, 0
         # Beam i now points where the previous frame's beam i + dyaw / inc pointed.
         shift = dyaw / self._inc
-        lo, hi = math.floor(shift) - _WINDOW, math.ceil(shift) + _WINDOW
-        add = float(np.linalg.norm(o - self._prev_o)) + _MARGIN_M
-        return self._prev, lo, hi, add
+        return self._prev, math.floor(shift) - _WINDOW, math.ceil(shift) + _WINDOW

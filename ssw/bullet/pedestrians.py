@@ -26,6 +26,7 @@ from collections.abc import Sequence
 import numpy as np
 import pybullet as pb
 import trimesh
+from numba import njit
 
 from ssw.bullet.jackal import GROUP_PEDESTRIAN, GROUP_RAY, GROUP_ROBOT
 from ssw.bullet.meshes import dome, ellipse_outline, merge, mesh_shape, prism
@@ -90,6 +91,19 @@ def initial_heading(start: Sequence[float], waypoints: Sequence[Sequence[float]]
     return 0.0
 
 
+@njit(cache=True)
+def _facing(vel, heading, min_speed2, quat_zw):
+    """heading[i] = atan2(vy, vx) where |v|^2 > min_speed2 (kept otherwise) and quat_zw[i] =
+    (sin, cos) of half of it: the yaw quaternion's z and w."""
+    for i in range(heading.shape[0]):
+        vx, vy = vel[i, 0], vel[i, 1]
+        if vx * vx + vy * vy > min_speed2:
+            heading[i] = math.atan2(vy, vx)
+        half = 0.5 * heading[i]
+        quat_zw[i, 0] = math.sin(half)
+        quat_zw[i, 1] = math.cos(half)
+
+
 class PedestrianBodies:
     """One static mesh body per pedestrian in a PyBullet client, moved with ``update``."""
 
@@ -122,6 +136,7 @@ class PedestrianBodies:
                 baseCollisionShapeIndex=col,
                 baseVisualShapeIndex=vis,
                 basePosition=(0.0, 10.0 * i, PARK_Z),
+                useMaximalCoordinates=True,
                 physicsClientId=client,
             )
             pb.setCollisionFilterGroupMask(
@@ -129,23 +144,30 @@ class PedestrianBodies:
             )
             self.bodies.append(b)
         self.ids = frozenset(self.bodies)
-        self._shown = np.zeros(len(self.bodies), dtype=bool)
+        self._shown = [False] * len(self.bodies)
+        self._quat = np.zeros((len(self.bodies), 2))  # (z, w) of each heading's quaternion
 
-    def update(self, pos: np.ndarray, heading: np.ndarray, active: np.ndarray) -> None:
-        """Place active pedestrians at ``pos`` (N, 2) [m] facing ``heading`` (N,) [rad]."""
+    def update(
+        self,
+        pos: np.ndarray,
+        vel: np.ndarray,
+        heading: np.ndarray,
+        active: np.ndarray,
+        min_speed: float,
+    ) -> None:
+        """Place active pedestrians at ``pos`` (N, 2) [m], facing their walking direction:
+        ``heading`` (N,) [rad] is updated in place from ``vel`` (N, 2) [m/s] for those faster
+        than ``min_speed`` [m/s] (the 2D world's rule) and kept for the others."""
         c = self.client
-        for i, b in enumerate(self.bodies):
-            if active[i]:
-                half = 0.5 * float(heading[i])
-                pb.resetBasePositionAndOrientation(
-                    b,
-                    (float(pos[i, 0]), float(pos[i, 1]), 0.0),
-                    (0.0, 0.0, math.sin(half), math.cos(half)),
-                    physicsClientId=c,
-                )
-                self._shown[i] = True
-            elif self._shown[i]:
-                pb.resetBasePositionAndOrientation(
-                    b, (0.0, 10.0 * i, PARK_Z), (0.0, 0.0, 0.0, 1.0), physicsClientId=c
-                )
-                self._shown[i] = False
+        _facing(vel, heading, float(min_speed) ** 2, self._quat)
+        reset = pb.resetBasePositionAndOrientation
+        shown = self._shown
+        for i, (b, (x, y), (qz, qw), act) in enumerate(
+            zip(self.bodies, pos.tolist(), self._quat.tolist(), active.tolist(), strict=True)
+        ):
+            if act:
+                reset(b, (x, y, 0.0), (0.0, 0.0, qz, qw), physicsClientId=c)
+                shown[i] = True
+            elif shown[i]:
+                reset(b, (0.0, 10.0 * i, PARK_Z), (0.0, 0.0, 0.0, 1.0), physicsClientId=c)
+                shown[i] = False

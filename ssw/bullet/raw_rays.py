@@ -4,9 +4,10 @@
 13k Python objects per 1081-beam scan, and the laser reads one float of each. The C API
 behind it (``b3CreateRaycastBatchCommandInit`` ... ``b3GetRaycastInformation``, exported by
 pybullet's own extension module) fills an array of ``b3RayHitInfo`` structs; here that array
-is read in place as numpy. The rays, the filter mask, the thread count and Bullet's ray test
-are the same as ``rayTestBatch``'s: only the conversion is skipped (measured on the bench
-scene, one core: 1.06 ms vs 1.37 ms per scan, median of 40 chunks).
+is copied with one memmove into a buffer the caller keeps (``RawRays.hits_into``). The rays,
+the filter mask, the thread count and Bullet's ray test are the same as ``rayTestBatch``'s:
+only the conversion is skipped (measured on the bench scene, one core: 1.06 ms vs 1.37 ms
+per scan, median of 40 chunks).
 
 The C API needs the client's ``b3PhysicsClientHandle``, which pybullet keeps in a private
 array (``sPhysicsClients1``, indexed by ``physicsClientId``). Its address is read from the
@@ -38,6 +39,7 @@ MAX_RAYS = 16 * 1024
 #: sizeof(struct b3RayHitInfo): double fraction, int body, int link, double[3] pos, double[3]
 #: normal = 64 bytes = 8 doubles; the fraction is the first.
 _HIT_DOUBLES = 8
+_HIT_BYTES = 8 * _HIT_DOUBLES
 
 _SH = np.dtype(
     [
@@ -165,30 +167,54 @@ class RawRays:
             return None
         return h
 
-    def _cast(
-        self, frm: np.ndarray, to: np.ndarray, threads: int, mask: int
-    ) -> tuple[np.ndarray | None, int]:
+    def submit(
+        self, frm_addr: int, to_addr: int, n: int, threads: int, mask: int
+    ) -> tuple[int, int, int]:
+        """Cast the n rays whose (n, 3) float64 C-ordered ends lie at the two addresses;
+        returns (address of the n ``b3RayHitInfo`` results, how many, the batch's status).
+        The results stay valid until the client's next command. Low level: the Hokuyo hands
+        in the addresses of buffers it keeps, which spares the per-call array checks (the
+        caller guarantees n <= MAX_RAYS and the layout)."""
         h = self._handle()
         if h is None or (self._bound is not None and h != self._bound):
             raise RuntimeError(f"pybullet client {self.client} is no longer connected")
-        n = len(frm)
-        frm = np.ascontiguousarray(frm, dtype=np.float64)
-        to = np.ascontiguousarray(to, dtype=np.float64)
         lib = self._lib
         cmd = lib.b3CreateRaycastBatchCommandInit(h)
         lib.b3RaycastBatchSetNumThreads(cmd, threads)
-        lib.b3RaycastBatchAddRays(h, cmd, frm.ctypes.data, to.ctypes.data, n)
+        lib.b3RaycastBatchAddRays(h, cmd, frm_addr, to_addr, n)
         lib.b3RaycastBatchSetCollisionFilterMask(cmd, mask)
         st = lib.b3SubmitClientCommandAndWaitStatus(h, cmd)
         if not st:
-            return None, -1
+            return 0, 0, -1
         status = lib.b3GetStatusType(st)
         lib.b3GetRaycastInformation(h, self._info_ref)
-        if self._info.n != n or not self._info.hits:
+        return (self._info.hits or 0), self._info.n, status
+
+    def hits_into(
+        self, frm_addr: int, to_addr: int, n: int, threads: int, mask: int, dst_addr: int
+    ) -> None:
+        """``submit`` and copy the n results (8 float64 each, the hit fraction first) to
+        ``dst_addr``; raises if the batch failed or came back short."""
+        hits, got, status = self.submit(frm_addr, to_addr, n, threads, mask)
+        if got != n or not hits or status != self._status_ok:
+            raise RuntimeError(
+                f"pybullet client {self.client}: ray batch failed (status {status}, "
+                f"{got} of {n} results)"
+            )
+        ctypes.memmove(dst_addr, hits, n * _HIT_BYTES)
+
+    def _cast(
+        self, frm: np.ndarray, to: np.ndarray, threads: int, mask: int
+    ) -> tuple[np.ndarray | None, int]:
+        n = len(frm)
+        frm = np.ascontiguousarray(frm, dtype=np.float64)
+        to = np.ascontiguousarray(to, dtype=np.float64)
+        hits, got, status = self.submit(frm.ctypes.data, to.ctypes.data, n, threads, mask)
+        if got != n or not hits:
             return None, status
-        hits = (ctypes.c_double * (_HIT_DOUBLES * n)).from_address(self._info.hits)
-        frac = np.frombuffer(hits, dtype=np.float64).reshape(n, _HIT_DOUBLES)[:, 0].copy()
-        return frac, status
+        buf = np.empty((n, _HIT_DOUBLES))
+        ctypes.memmove(buf.ctypes.data, hits, n * _HIT_BYTES)
+        return buf[:, 0].copy(), status
 
     def fractions(self, frm: np.ndarray, to: np.ndarray, threads: int, mask: int) -> np.ndarray:
         """Hit fractions (n,) of the rays frm[i] -> to[i] ((n, 3) world [m]); 1.0: no hit."""

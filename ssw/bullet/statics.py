@@ -143,6 +143,7 @@ def build_static_body(
                 baseMass=0.0,
                 baseCollisionShapeIndex=shapes[-1],
                 baseVisualShapeIndex=visual if k == 0 else -1,
+                useMaximalCoordinates=True,
                 physicsClientId=client,
             )
         )

@@ -19,7 +19,11 @@ One control step of ``scene.dt`` (0.05 s) with F = ``laser.frames_per_step`` fra
    floor.
 
 Body count: floor, robot, the merged static mesh (if any obstacle; one body per tile,
-``BulletConfig.static_tile_m``) and one body per pedestrian. ``load`` of a scene with the
+``BulletConfig.static_tile_m``) and one body per pedestrian. All but the robot are static
+rigid bodies (``useMaximalCoordinates``), not fixed-base multibodies: Bullet's multibody
+world runs its dynamics over every multibody in every substep, fixed or not (measured on
+the bench scene, 12 pedestrians and 8 tiles: 0.31 -> 0.18 ms per frame of 6 substeps, the
+same contacts and trajectories bit for bit). ``load`` of a scene with the
 same obstacles and pedestrian bodies as the one built reuses every body; any other scene
 rebuilds the client with ``resetSimulation``, the only way PyBullet frees mesh shapes (after
 removeBody, removeCollisionShape refuses: "it is used", and each shape kept about 50 kB).
@@ -179,7 +183,12 @@ class World:
                 pb.GEOM_BOX, halfExtents=half, rgbaColor=(0.9, 0.9, 0.9, 1.0), physicsClientId=c
             )
         self.floor = pb.createMultiBody(
-            0.0, floor_shape, floor_vis, basePosition=(0.0, 0.0, -0.05), physicsClientId=c
+            0.0,
+            floor_shape,
+            floor_vis,
+            basePosition=(0.0, 0.0, -0.05),
+            useMaximalCoordinates=True,
+            physicsClientId=c,
         )
         pb.changeDynamics(
             self.floor, -1, lateralFriction=self.cfg.floor_friction, physicsClientId=c
@@ -284,12 +293,13 @@ class World:
         self._vel = (0.0, 0.0)
         self._steps = 0
         self._hit: dict[str, float] = {}
-        pose, _, p, R = self.body.read()
+        read = self.body.read_pose()
+        pose, p, R = read
         self._poses[:] = pose
         self.lidar.forget()  # the robot was placed anew: no previous frame to go by
         self.lidar.cast(self._exact[0], p, R)
         self._exact[1:] = self._exact[0]
-        self._finish_step()
+        self._finish_step(read)
         return self._state.copy()
 
     def step(self, cmd: np.ndarray | Sequence[float]) -> WorldState:
@@ -310,12 +320,13 @@ class World:
                 self._move_pedestrians()
             pb.stepSimulation(physicsClientId=self.client)
             self._read_contacts()
-            pose, _, p, R = self.body.read()
+            read = self.body.read_pose()
+            pose, p, R = read
             self._poses[k] = pose
             self.lidar.cast(self._exact[k], p, R)
-        self._vel = self.drive.observe(pose0, tuple(self._poses[-1]))
+        self._vel = self.drive.observe(pose0, pose)
         self._steps += 1
-        self._finish_step()
+        self._finish_step(read)  # the last frame's read: the physics has not moved since
         return self._state.copy()
 
     def scans(self) -> np.ndarray:
@@ -367,9 +378,7 @@ class World:
         if self.crowd is None:
             return
         pos, vel, _, act = self._peds()
-        moving = np.einsum("ij,ij->i", vel, vel) > HEADING_MIN_SPEED**2
-        self._heading[moving] = np.arctan2(vel[moving, 1], vel[moving, 0])
-        self.peds.update(pos, self._heading, act)
+        self.peds.update(pos, vel, self._heading, act, HEADING_MIN_SPEED)
 
     def _read_contacts(self) -> None:
         """Record the deepest contact of the robot with an obstacle or a pedestrian."""
@@ -385,9 +394,10 @@ class World:
             if dist < self._hit.get(kind, math.inf):
                 self._hit[kind] = dist
 
-    def _finish_step(self) -> None:
+    def _finish_step(self, read: tuple) -> None:
+        """The step's noisy scans and state, from ``read`` (``JackalBody.read_pose()`` now)."""
         self._scans[:] = apply_noise(self._exact, self.laser_cfg, self._rng)
-        (x, y, th), _, p, R = self.body.read()
+        (x, y, th), p, R = read
         v, w = self._vel
         up_z = float(R[2, 2])
         pos, vel, rad, act = self._peds()
@@ -408,10 +418,12 @@ class World:
             t=self._steps * self._dt,
             pose=np.array((x, y, th)),
             velocity=np.array((v, w)),
-            ped_pos=pos.copy(),
-            ped_vel=vel.copy(),
-            ped_radius=rad.copy(),
-            ped_active=act.copy(),
+            # The crowd's own arrays: they hold still until the next step, and every state
+            # handed out is a copy (``state``, ``step``, ``load``).
+            ped_pos=pos,
+            ped_vel=vel,
+            ped_radius=rad,
+            ped_active=act,
             collision=with_ is not None,
             collided_with=with_,
             nearest_obstacle_m=float(d_obs),
