@@ -22,8 +22,8 @@ Body count: floor, robot, the merged static mesh (if any obstacle; one body per 
 ``BulletConfig.static_tile_m``) and one body per pedestrian. All but the robot are static
 rigid bodies (``useMaximalCoordinates``), not fixed-base multibodies: Bullet's multibody
 world runs its dynamics over every multibody in every substep, fixed or not (measured on
-the bench scene, 12 pedestrians and 8 tiles: 0.31 -> 0.18 ms per frame of 6 substeps, the
-same contacts and trajectories bit for bit). ``load`` of a scene with the
+the bench scene, 12 pedestrians and 8 tiles, best of 6 interleaved runs: 0.22 -> 0.16 ms per
+frame of 6 substeps; the same contacts and trajectories bit for bit). ``load`` of a scene with the
 same obstacles and pedestrian bodies as the one built reuses every body; any other scene
 rebuilds the client with ``resetSimulation``, the only way PyBullet frees mesh shapes (after
 removeBody, removeCollisionShape refuses: "it is used", and each shape kept about 50 kB).
