@@ -23,7 +23,10 @@ Body count: floor, robot, the merged static mesh (if any obstacle; one body per 
 rigid bodies (``useMaximalCoordinates``), not fixed-base multibodies: Bullet's multibody
 world runs its dynamics over every multibody in every substep, fixed or not (measured on
 the bench scene, 12 pedestrians and 8 tiles, best of 6 interleaved runs: 0.22 -> 0.16 ms per
-frame of 6 substeps; the same contacts and trajectories bit for bit). ``load`` of a scene with the
+frame of 6 substeps; the same contacts and trajectories bit for bit). The world is Bullet's
+``btMultiBodyDynamicsWorld`` (``RESET_USE_DISCRETE_DYNAMICS_WORLD``), not PyBullet's default
+soft-body world, whose ray test and step also walk the (here empty) soft bodies: ~2 % of a
+step, same results. ``load`` of a scene with the
 same obstacles and pedestrian bodies as the one built reuses every body; any other scene
 rebuilds the client with ``resetSimulation``, the only way PyBullet frees mesh shapes (after
 removeBody, removeCollisionShape refuses: "it is used", and each shape kept about 50 kB).
@@ -169,7 +172,7 @@ class World:
     def _build(self, scene: Scene) -> None:
         """Rebuild the client for ``scene``: floor, robot, static mesh, pedestrians."""
         c = self.client
-        pb.resetSimulation(physicsClientId=c)
+        pb.resetSimulation(flags=pb.RESET_USE_DISCRETE_DYNAMICS_WORLD, physicsClientId=c)
         if self.gui:  # no redraws while the bodies are made
             pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 0, physicsClientId=c)
         self._physics_parameters(scene.dt)
