@@ -245,7 +245,8 @@ class Hokuyo:
     def cast(self, out: np.ndarray, base_pos: np.ndarray, base_R: np.ndarray) -> None:
         """Exact ranges [m] of one frame into ``out`` (n_beams,) float64, for the base_link
         pose (position (3,), rotation (3, 3)) in the world."""
-        R = base_R if base_R.flags.c_contiguous else np.ascontiguousarray(base_R)
+        R = np.ascontiguousarray(base_R, dtype=np.float64)  # as is when it already is
+        base_pos = np.asarray(base_pos, dtype=np.float64)
         yaw = math.atan2(R[1, 0], R[0, 0])
         prev, lo, hi = self._prediction(yaw)
         reach, o = self._reach, self._o
