@@ -512,13 +512,18 @@ class JackalBody:
         for j in self.wheel_joints:
             pb.resetJointState(self.body, j, 0.0, 0.0, physicsClientId=c)
 
+    def _query_pose(self) -> tuple[tuple[float, ...], tuple[float, ...], np.ndarray]:
+        """(centre-of-mass position, base_link position, base_link rotation (3, 3)) from one
+        PyBullet pose query."""
+        c = self.client
+        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        p, q = pb.multiplyTransforms(pos, orn, self._inv_l, self._inv_ql, physicsClientId=c)
+        return pos, p, _quat_matrix(q)
+
     def base_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """(position (3,), rotation (3, 3)) of base_link in the world."""
-        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
-        p, q = pb.multiplyTransforms(
-            pos, orn, self._inv_l, self._inv_ql, physicsClientId=self.client
-        )
-        return np.array(p), _quat_matrix(q)
+        _, p, R = self._query_pose()
+        return np.array(p), R
 
     def read(
         self,
@@ -528,13 +533,8 @@ class JackalBody:
         theta is the heading of base_link's x axis in the plane; v the speed of base_link along
         it [m/s]; omega the yaw rate [rad/s]; R[2, 2] is 1 when upright.
         """
-        c = self.client
-        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
-        lin, ang = pb.getBaseVelocity(self.body, physicsClientId=c)
-        p, q = pb.multiplyTransforms(
-            pos, orn, self._inv_l, self._inv_ql, physicsClientId=self.client
-        )
-        R = _quat_matrix(q)
+        pos, p, R = self._query_pose()
+        lin, ang = pb.getBaseVelocity(self.body, physicsClientId=self.client)
         # velocity of base_link = v_com + w x (p_base - p_com)
         d = (p[0] - pos[0], p[1] - pos[1], p[2] - pos[2])
         vx = lin[0] + ang[1] * d[2] - ang[2] * d[1]
@@ -546,10 +546,7 @@ class JackalBody:
     def read_pose(self) -> tuple[tuple[float, float, float], np.ndarray, np.ndarray]:
         """``read()`` without the twist, one PyBullet query fewer (the world's hot path: its
         twist is the step's mean from poses): ((x, y, theta), position (3,), rotation (3, 3))."""
-        c = self.client
-        pos, orn = pb.getBasePositionAndOrientation(self.body, physicsClientId=c)
-        p, q = pb.multiplyTransforms(pos, orn, self._inv_l, self._inv_ql, physicsClientId=c)
-        R = _quat_matrix(q)
+        _, p, R = self._query_pose()
         return (p[0], p[1], math.atan2(R[1, 0], R[0, 0])), np.array(p), R
 
     def set_wheel_rates(self, left: float, right: float, torque_nm: float) -> None:

@@ -238,10 +238,6 @@ class Hokuyo:
         """Drop the previous frame (the robot was placed anew): the next frame casts full rays."""
         self._have_prev = False
 
-    def origin(self, base_pos: np.ndarray, base_R: np.ndarray) -> np.ndarray:
-        """World position (3,) of the laser's focal point for a base_link pose."""
-        return base_pos + base_R @ self._origin
-
     def cast(self, out: np.ndarray, base_pos: np.ndarray, base_R: np.ndarray) -> None:
         """Exact ranges [m] of one frame into ``out`` (n_beams,) float64, for the base_link
         pose (position (3,), rotation (3, 3)) in the world."""

@@ -167,7 +167,7 @@ class RawRays:
             return None
         return h
 
-    def submit(
+    def _submit(
         self, frm_addr: int, to_addr: int, n: int, threads: int, mask: int
     ) -> tuple[int, int, int]:
         """Cast the n rays whose (n, 3) float64 C-ordered ends lie at the two addresses;
@@ -193,9 +193,9 @@ class RawRays:
     def hits_into(
         self, frm_addr: int, to_addr: int, n: int, threads: int, mask: int, dst_addr: int
     ) -> None:
-        """``submit`` and copy the n results (8 float64 each, the hit fraction first) to
+        """``_submit`` and copy the n results (8 float64 each, the hit fraction first) to
         ``dst_addr``; raises if the batch failed or came back short."""
-        hits, got, status = self.submit(frm_addr, to_addr, n, threads, mask)
+        hits, got, status = self._submit(frm_addr, to_addr, n, threads, mask)
         if got != n or not hits or status != self._status_ok:
             raise RuntimeError(
                 f"pybullet client {self.client}: ray batch failed (status {status}, "
@@ -209,7 +209,7 @@ class RawRays:
         n = len(frm)
         frm = np.ascontiguousarray(frm, dtype=np.float64)
         to = np.ascontiguousarray(to, dtype=np.float64)
-        hits, got, status = self.submit(frm.ctypes.data, to.ctypes.data, n, threads, mask)
+        hits, got, status = self._submit(frm.ctypes.data, to.ctypes.data, n, threads, mask)
         if got != n or not hits:
             return None, status
         buf = np.empty((n, _HIT_DOUBLES))
