@@ -67,12 +67,13 @@ def decode_table(max_range: float) -> np.ndarray:
 
 
 @njit(cache=True)
-def _calibrated_row(codes, heads, table, r, ref, beam_step_rad, mr, row):  # pragma: no cover
+def _calibrated_row(codes, heads, scale, r, ref, beam_step_rad, mr, row):  # pragma: no cover
     """row[:] = frame r of flat storage ``codes`` calibrated to heading ``ref``.
 
     The shift is ``ssw.task.calibrate_history``'s: s = rint(wrap(h_r - ref) / beam_step) with
     wrap(a) = (a + pi) % (2 pi) - pi (floored modulo, as numpy's), clipped to +-n_beams;
-    row[j] = frame[j - s], max_range where j - s falls outside the field of view.
+    row[j] = frame[j - s], max_range where j - s falls outside the field of view. ``scale`` =
+    max_range / CODE_MAX (float64).
     """
     n_beams = codes.shape[1]
     a = heads[r] - ref
@@ -83,14 +84,18 @@ def _calibrated_row(codes, heads, table, r, ref, beam_step_rad, mr, row):  # pra
     hi = min(n_beams + s, n_beams)
     for j in range(lo):
         row[j] = mr
+    # decode_table's numbers, computed instead of looked up (the loop vectorises; a gather
+    # from the 256 KB table does not): float32(code * scale), code CODE_MAX reads max_range.
+    src = codes[r]
     for j in range(lo, hi):
-        row[j] = table[codes[r, j - s]]
+        c = src[j - s]
+        row[j] = mr if c == CODE_MAX else np.float32(c * scale)
     for j in range(hi, n_beams):
         row[j] = mr
 
 
 @njit(cache=True)
-def _gather_calibrated(codes, heads, table, idx, beam_step_rad, max_range, out):  # pragma: no cover
+def _gather_calibrated(codes, heads, scale, idx, beam_step_rad, max_range, out):  # pragma: no cover
     """out[b] (n_frames, n_beams) = calibrated history of flat frames idx[b] (oldest first).
 
     Serial on purpose: on a busy 2-core machine a parallel kernel's threads contend with
@@ -101,12 +106,12 @@ def _gather_calibrated(codes, heads, table, idx, beam_step_rad, max_range, out):
     for b in range(n_batch):
         ref = heads[idx[b, n_frames - 1]]
         for f in range(n_frames):
-            _calibrated_row(codes, heads, table, idx[b, f], ref, beam_step_rad, mr, out[b, f])
+            _calibrated_row(codes, heads, scale, idx[b, f], ref, beam_step_rad, mr, out[b, f])
 
 
 @njit(cache=True)
 def _patches_of(
-    codes, heads, table, idx, b, beam_step_rad, mr, kt, kb, st, sb, row, out
+    codes, heads, scale, idx, b, beam_step_rad, mr, kt, kb, st, sb, row, out
 ):  # pragma: no cover
     """out[b] (T', N', kt * kb) = the convolution's patches (``ssw.rl.networks.scan_patches``)
     of the calibrated history of flat frames idx[b], written straight from the frames.
@@ -121,7 +126,7 @@ def _patches_of(
     ref = heads[idx[b, n_frames - 1]]
     for t in range(t_out):
         for k in range(kt):
-            _calibrated_row(codes, heads, table, idx[b, t * st + k], ref, beam_step_rad, mr, row)
+            _calibrated_row(codes, heads, scale, idx[b, t * st + k], ref, beam_step_rad, mr, row)
             o = k * kb
             for j in range(n_out):
                 j0 = j * sb
@@ -131,24 +136,24 @@ def _patches_of(
 
 @njit(cache=True)
 def _gather_patches(
-    codes, heads, table, idx, beam_step_rad, max_range, kt, kb, st, sb, rows, out
+    codes, heads, scale, idx, beam_step_rad, max_range, kt, kb, st, sb, rows, out
 ):  # pragma: no cover
     """``_patches_of`` for every batch item, serially (``rows``: (1, n_beams) scratch)."""
     mr = np.float32(max_range)
     for b in range(idx.shape[0]):
-        _patches_of(codes, heads, table, idx, b, beam_step_rad, mr, kt, kb, st, sb, rows[0], out)
+        _patches_of(codes, heads, scale, idx, b, beam_step_rad, mr, kt, kb, st, sb, rows[0], out)
 
 
 @njit(cache=True, parallel=True)
 def _gather_patches_parallel(
-    codes, heads, table, idx, beam_step_rad, max_range, kt, kb, st, sb, rows, out
+    codes, heads, scale, idx, beam_step_rad, max_range, kt, kb, st, sb, rows, out
 ):  # pragma: no cover
     """``_patches_of`` for every batch item on numba's threads (``rows``: (B, n_beams)
     scratch). Only for a learner that has the machine to itself (``ReplayBuffer.parallel``):
     beside another busy process the threads contend (see ``_gather_calibrated``)."""
     mr = np.float32(max_range)
     for b in prange(idx.shape[0]):
-        _patches_of(codes, heads, table, idx, b, beam_step_rad, mr, kt, kb, st, sb, rows[b], out)
+        _patches_of(codes, heads, scale, idx, b, beam_step_rad, mr, kt, kb, st, sb, rows[b], out)
 
 
 class ReplayBuffer:
@@ -346,13 +351,13 @@ class ReplayBuffer:
         return out
 
     def _gather_source(self, end_slot: np.ndarray, start_slot: np.ndarray) -> tuple:
-        """The gather kernels' leading arguments: frame codes, headings, decode table, flat
+        """The gather kernels' leading arguments: frame codes, headings, decode scale, flat
         frame indices (B, n_frames), beam step [rad], max range [m]."""
         flat = self._frame_index(np.asarray(end_slot), np.asarray(start_slot))
         return (
             self.frames.reshape(-1, self.n_beams),
             self.headings.reshape(-1),
-            self._table,
+            self.max_range / CODE_MAX,  # the decode scale (decode_table)
             flat,
             self.beam_step_rad,
             self.max_range,
@@ -451,11 +456,13 @@ class ReplayBuffer:
             alive &= ~(self.terminated[ij] | self.truncated[ij])
         il = last % s
         discount = disc * ~self.terminated[il]
+        # o and o' in one kernel call (one parallel region), then split: two views of one array.
+        ends, starts = np.concatenate((k - 1, last)), np.concatenate((start, start))
         if patches is None:
-            scan, next_scan = self.history(k - 1, start), self.history(last, start)
+            both = self.history(ends, starts)
         else:
-            scan = self.history_patches(k - 1, start, *patches)
-            next_scan = self.history_patches(last, start, *patches)
+            both = self.history_patches(ends, starts, *patches)
+        scan, next_scan = both[: len(k)], both[len(k) :]
         return {
             "scan": scan,
             "goal": self.goal[(k - 1) % s],

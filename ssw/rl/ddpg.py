@@ -16,6 +16,11 @@ step 2 update. The textbook recomputes the whole critic after its update; the di
 the trunk's one-step-old weights (lr 1e-3) in the actor's gradient, and it saves one trunk
 forward pass per update (~15 % of an update on 2 cores). ``reuse_critic_features = False``
 gives the textbook variant.
+
+Two more savings that leave the function as it is (float32 rounding aside): the actor's and the
+critic's trunks read the patches of o through one conv product, the two target trunks those
+of o' through another (``ssw.rl.networks.shared_scan_features``: the 8.5 MB of patches are
+read once, not twice), and the goal's features are computed once per batch for every head.
 """
 
 from __future__ import annotations
@@ -28,7 +33,14 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from ssw.rl.networks import Actor, Critic, NetConfig, scan_patches
+from ssw.rl.networks import (
+    Actor,
+    Critic,
+    NetConfig,
+    goal_features,
+    scan_patches,
+    shared_scan_features,
+)
 
 
 @dataclass(frozen=True)
@@ -92,8 +104,8 @@ class Batch:
 def soft_update(target: torch.nn.Module, source: torch.nn.Module, tau: float) -> None:
     """theta_target <- tau theta_source + (1 - tau) theta_target, in place."""
     with torch.no_grad():
-        for pt, ps in zip(target.parameters(), source.parameters(), strict=True):
-            pt.lerp_(ps, tau)
+        # One foreach call instead of one lerp_ per tensor (the same numbers).
+        torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
 
 
 class DDPG:
@@ -144,16 +156,24 @@ class DDPG:
         cfg = self.cfg
         # im2col once per observation batch, shared by the two networks that read it.
         patches = self._patches(b.scan)
+        # The goal's features once per batch, shared by the heads that read them.
+        goal_f = goal_features(b.goal, self.net_cfg)
         with torch.no_grad():
             next_patches = self._patches(b.next_scan)
-            a_next = self.actor_target.from_patches(next_patches, b.next_goal)
-            q_next = self.critic_target.head(
-                self.critic_target.features(next_patches), b.next_goal, a_next
+            next_goal_f = goal_features(b.next_goal, self.net_cfg)
+            f_actor_next, f_critic_next = shared_scan_features(
+                [self.actor_target.trunk, self.critic_target.trunk], next_patches
             )
+            a_next = self.net_cfg.action_limit * torch.tanh(
+                self.actor_target.preact_gf(f_actor_next, next_goal_f)
+            )
+            q_next = self.critic_target.head_gf(f_critic_next, next_goal_f, a_next)
             y = b.reward + b.discount * q_next
 
-        feats = self.critic.features(patches)
-        q = self.critic.head(feats, b.goal, b.action)
+        # The actor's trunk runs here, beside the critic's (one conv product for both): the
+        # critic's step below does not touch the actor's weights, so its features are the same.
+        f_actor, feats = shared_scan_features([self.actor.trunk, self.critic.trunk], patches)
+        q = self.critic.head_gf(feats, goal_f, b.action)
         critic_loss = F.mse_loss(q, y)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
@@ -164,14 +184,14 @@ class DDPG:
         # The actor's gradient flows through the critic head into the action only.
         for p in self._critic_head_params:
             p.requires_grad_(False)
-        pre = self.actor.preact_from_patches(patches, b.goal)
+        pre = self.actor.preact_gf(f_actor, goal_f)
         pi = self.net_cfg.action_limit * torch.tanh(pre)
         if cfg.reuse_critic_features:
-            q_pi = self.critic.head(feats.detach(), b.goal, pi)
+            q_pi = self.critic.head_gf(feats.detach(), goal_f, pi)
         else:
             with torch.no_grad():
                 feats_new = self.critic.features(patches)
-            q_pi = self.critic.head(feats_new, b.goal, pi)
+            q_pi = self.critic.head_gf(feats_new, goal_f, pi)
         actor_loss = -q_pi.mean()
         if cfg.actor_preact_l2 > 0.0:
             actor_loss = actor_loss + cfg.actor_preact_l2 * pre.square().mean()

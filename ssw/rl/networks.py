@@ -262,7 +262,11 @@ class ScanTrunk(nn.Module):
 
     def encode(self, patches: torch.Tensor) -> torch.Tensor:
         """Trunk features (B, trunk_dim) from ``scan_patches``."""
-        return F.relu(self.fc(self.pooled(patches).flatten(1)))
+        return self.encode_pooled(self.pooled(patches))
+
+    def encode_pooled(self, pooled: torch.Tensor) -> torch.Tensor:
+        """Trunk features (B, trunk_dim) from ``pooled``'s output."""
+        return F.relu(self.fc(pooled.flatten(1)))
 
     def forward(self, scan_m: torch.Tensor) -> torch.Tensor:
         return self.encode(scan_patches(scan_m, self.cfg))
@@ -270,10 +274,27 @@ class ScanTrunk(nn.Module):
 
 def scan_features(trunk: ScanTrunk, patches: torch.Tensor) -> torch.Tensor:
     """What a head reads of the scan: the trunk's features, then the near-range inputs."""
-    h = trunk.encode(patches)
-    if trunk.cfg.near_sectors:
-        h = torch.cat((h, near_range_features(patches, trunk.cfg)), dim=-1)
+    return _with_near(trunk.encode(patches), trunk.cfg, patches)
+
+
+def _with_near(h: torch.Tensor, cfg: NetConfig, patches: torch.Tensor) -> torch.Tensor:
+    if cfg.near_sectors:
+        h = torch.cat((h, near_range_features(patches, cfg)), dim=-1)
     return h
+
+
+def shared_scan_features(trunks: list[ScanTrunk], patches: torch.Tensor) -> list[torch.Tensor]:
+    """``[scan_features(t, patches) for t in trunks]`` with one conv product for all trunks
+    (``ssw.rl.conv_pool.conv_pool_multi``: the patches are read from memory once). Each
+    result's gradient reaches its own trunk only. Falls back to one trunk at a time where
+    ``conv_pool`` does not cover the input or the trunks' pooling windows differ."""
+    pools = {t.cfg.pool for t in trunks}
+    if len(trunks) < 2 or len(pools) > 1 or not conv_pool.supported(patches, trunks[0].cfg.pool):
+        return [scan_features(t, patches) for t in trunks]
+    hs = conv_pool.conv_pool_multi(
+        patches, [t._weight_2d() for t in trunks], trunks[0].cfg.pool, [t.conv_bias for t in trunks]
+    )
+    return [_with_near(t.encode_pooled(h), t.cfg, patches) for t, h in zip(trunks, hs, strict=True)]
 
 
 def _init_last(layer: nn.Linear, scale: float = 3e-3) -> None:
@@ -303,8 +324,15 @@ class Actor(nn.Module):
 
     def preact_from_patches(self, patches: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """The pre-tanh outputs u (B, 2): a = action_limit * tanh(u)."""
-        h = torch.cat((scan_features(self.trunk, patches), goal_features(goal, self.cfg)), dim=-1)
-        return self.out(F.relu(self.fc(h)))
+        return self.preact_from_features(scan_features(self.trunk, patches), goal)
+
+    def preact_from_features(self, feats: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """u (B, 2) from the scan features (``scan_features(self.trunk, patches)``)."""
+        return self.preact_gf(feats, goal_features(goal, self.cfg))
+
+    def preact_gf(self, feats: torch.Tensor, goal_feats: torch.Tensor) -> torch.Tensor:
+        """u (B, 2) from the scan features and the goal's features (``goal_features``)."""
+        return self.out(F.relu(self.fc(torch.cat((feats, goal_feats), dim=-1))))
 
 
 class Critic(nn.Module):
@@ -328,9 +356,13 @@ class Critic(nn.Module):
         return scan_features(self.trunk, patches)
 
     def head(self, feats: torch.Tensor, goal: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        h = torch.cat(
-            (feats, goal_features(goal, self.cfg), action * (1.0 / self.cfg.action_limit)), dim=-1
-        )
+        return self.head_gf(feats, goal_features(goal, self.cfg), action)
+
+    def head_gf(
+        self, feats: torch.Tensor, goal_feats: torch.Tensor, action: torch.Tensor
+    ) -> torch.Tensor:
+        """Q (B,) from the scan features, the goal's features (``goal_features``) and a."""
+        h = torch.cat((feats, goal_feats, action * (1.0 / self.cfg.action_limit)), dim=-1)
         return self.out(F.relu(self.fc(h))).squeeze(-1)
 
     def forward(

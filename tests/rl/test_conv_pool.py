@@ -7,7 +7,7 @@ import torch
 import torch.nn.functional as F
 
 from ssw.rl import conv_pool
-from ssw.rl.networks import NetConfig, ScanTrunk, scan_patches
+from ssw.rl.networks import NetConfig, ScanTrunk, scan_patches, shared_scan_features
 
 CFG = NetConfig()
 
@@ -125,3 +125,44 @@ def test_what_it_does_not_cover():
     with torch.no_grad():
         traced = torch.jit.trace(trunk, scan)
         assert torch.equal(traced(scan), trunk(scan))
+
+
+def test_shared_product_matches_one_trunk_at_a_time_and_keeps_gradients_apart():
+    # Two trunks on the same patches through one conv product, each with its bias and ReLU
+    # done in the pool's kernel, against each trunk on its own through torch's ops.
+    torch.manual_seed(7)
+    a, b = ScanTrunk(CFG), ScanTrunk(CFG)
+    with torch.no_grad():  # biases that switch part of the ReLUs off
+        a.conv_bias.uniform_(-0.3, 0.3)
+        b.conv_bias.uniform_(-0.3, 0.3)
+    ref_a, ref_b = ScanTrunk(CFG), ScanTrunk(CFG)
+    ref_a.load_state_dict(a.state_dict())
+    ref_b.load_state_dict(b.state_dict())
+    patches = _patches(8, batch=16)
+    fa, fb = shared_scan_features([a, b], patches)
+    supported = conv_pool.supported
+    try:
+        conv_pool.supported = lambda *x: False  # torch's max-pool, add, ReLU
+        ra, rb = ref_a.encode(patches), ref_b.encode(patches)
+    finally:
+        conv_pool.supported = supported
+    assert torch.allclose(fa, ra, rtol=1e-5, atol=1e-6)
+    assert torch.allclose(fb, rb, rtol=1e-5, atol=1e-6)
+    assert 0.05 < float((a.pooled(patches) == 0).float().mean()) < 0.95  # ReLU cuts some
+    # Only a's loss: b gets no gradient, a gets torch's.
+    fa.square().sum().backward()
+    ra.square().sum().backward()
+    assert all(p.grad is None for p in b.parameters())
+    for (name, p), (_, q) in zip(a.named_parameters(), ref_a.named_parameters(), strict=True):
+        scale = float(q.grad.abs().max())
+        assert scale > 0.0, name
+        assert float((p.grad - q.grad).abs().max()) <= 1e-4 * scale, name
+
+
+def test_shared_product_rejects_mismatched_biases():
+    patches = _patches(9, batch=2)
+    w = torch.zeros(16, patches.shape[3])
+    with pytest.raises(ValueError, match="one per weight"):
+        conv_pool.conv_pool_multi(patches, [w, w], (2, 2), [torch.zeros(16)])
+    with pytest.raises(ValueError, match="one per weight"):
+        conv_pool.conv_pool_multi(patches, [w], (2, 2), [torch.zeros(8)])

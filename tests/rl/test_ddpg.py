@@ -178,3 +178,35 @@ def test_noise_decay_and_reproducibility():
     assert np.allclose(ou.sample(0), x1) and np.allclose(ou.sample(1), x2)
     ou.reset()
     assert np.array_equal(ou.x, np.zeros(2))
+
+
+def test_shared_conv_product_is_the_one_trunk_at_a_time_update(monkeypatch):
+    # The update runs the actor's and the critic's trunks (and the two targets') through one
+    # conv product each, with the bias and ReLU in the pool's kernel. Against the update with
+    # every trunk on its own through torch's max-pool, add and ReLU: the same parameters, up to
+    # float32 rounding, after 20 updates (Adam's steps would amplify a real difference).
+    from ssw.rl import conv_pool
+    from ssw.rl import ddpg as ddpg_mod
+    from ssw.rl.networks import scan_features
+
+    def make() -> DDPG:
+        agent = DDPG(NetConfig(), DDPGConfig(), seed=3)
+        with torch.no_grad():  # biases that switch part of the ReLUs off
+            for net in (agent.actor, agent.critic, agent.actor_target, agent.critic_target):
+                net.trunk.conv_bias.copy_(torch.linspace(-0.3, 0.3, 16))
+        return agent
+
+    fast, slow, start = make(), make(), make()
+    batches = [_batch(100 + i, n=32) for i in range(20)]
+    for b in batches:
+        fast.update(b)
+    with monkeypatch.context() as m:
+        m.setattr(conv_pool, "supported", lambda *a: False)
+        m.setattr(ddpg_mod, "shared_scan_features", lambda ts, p: [scan_features(t, p) for t in ts])
+        for b in batches:
+            slow.update(b)
+    for name in ("actor", "critic", "actor_target", "critic_target"):
+        f, s_, s0 = (getattr(a, name).parameters() for a in (fast, slow, start))
+        for p, q, q0 in zip(f, s_, s0, strict=True):
+            assert float((q - q0).abs().max()) > 0.0, name  # the updates moved it
+            assert float((p - q).abs().max()) <= 1e-5 * max(1.0, float(q.abs().max())), name

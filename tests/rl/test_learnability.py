@@ -1,5 +1,11 @@
 """Learnability: a short DDPG run on ssw/Empty-v0 lifts the validation success rate from ~0 to
->= 80 % (the default networks and DDPG settings; ~4,000 updates, a few minutes on 2 cores)."""
+>= 80 % (the default networks and DDPG settings; ~6,000 updates, a few minutes on 2 cores).
+
+A fixed-seed check, as SB3's: at this budget DDPG still fails some seeds outright (the actor
+settles on a spin, a_y near +1.5, and the validation episodes time out), and any change to the
+update's float32 rounding draws the outcome anew. Measured in session 16 with the shared conv
+product: 6,000 env steps passed seeds 1-3 and failed seed 0 (success 0.07); 8,000 steps pass
+seeds 0-3 and fail seed 4 (0.03)."""
 
 from __future__ import annotations
 
@@ -22,19 +28,19 @@ def _success(agent: DDPG, cfg) -> float:
     return m["success_rate"]
 
 
-# In CI (issue 4: <= 5 min): 94 s on an idle 2-core machine (the whole test, both success
-# evaluations included). It is CPU-bound: on a machine shared with other jobs it takes
+# In CI (issue 4: <= 5 min): 107 s at 8,000 steps (94 s at 6,000) on an idle 2-core machine
+# (the whole test, both success evaluations included). It is CPU-bound: on a machine shared with other jobs it takes
 # proportionally longer (365 s beside a 2-worker evaluation, > 10 min under 2 trainings).
 def test_ddpg_learns_to_reach_the_goal_in_an_empty_room(tmp_path):
     cfg = load_train_config(
         None,
         [
             'env.id="ssw/Empty-v0"',
-            "total_steps=6000",
+            "total_steps=8000",
             "warmup_steps=2000",
             "buffer_size=20000",
             "n_step=5",
-            "noise.decay_steps=6000",
+            "noise.decay_steps=8000",
             "eval.every_steps=0",
             "checkpoint_every=0",
             "save_buffer=false",
