@@ -5,7 +5,8 @@ A fixed-seed check, as SB3's: at this budget DDPG still fails some seeds outrigh
 settles on a spin, a_y near +1.5, and the validation episodes time out), and any change to the
 update's float32 rounding draws the outcome anew. Measured in session 16 with the shared conv
 product: 6,000 env steps passed seeds 1-3 and failed seed 0 (success 0.07); 8,000 steps pass
-seeds 0-3 and fail seed 4 (0.03)."""
+seeds 0-3 and 5 and fail seed 4 (0.03). With ``ddpg.actor_preact_l2 = 1e-3`` the rate is the
+same at 8,000 steps (seeds 0-4 pass, seed 5 fails with 0.07)."""
 
 from __future__ import annotations
 
