@@ -16,8 +16,9 @@ maximum came from, and the backward accumulates the weight gradient over those p
 patches are read once) and, given the biases, adds them and applies the ReLU in the pool's
 kernel (the bias gradient comes from the same backward kernel).
 
-Only the weight gets a gradient (the bias is added by the caller after the pool); the patches
-are data (the replay's scans) and must not require one. ``supported`` says what is covered
+Only the weight gets a gradient from ``conv_pool`` (the caller adds the bias after the pool);
+``conv_pool_multi`` given the biases also returns theirs. The patches are data (the replay's
+scans) and must not require one. ``supported`` says what is covered
 (float32 CPU patches without grad, a pooling window of 4 positions, not tracing: TorchScript /
 ONNX export cannot trace a numba call); the caller uses torch's ops otherwise. A NaN in the
 conv output is not propagated by the pool as torch's is (the observations are finite).

@@ -324,11 +324,7 @@ class Actor(nn.Module):
 
     def preact_from_patches(self, patches: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """The pre-tanh outputs u (B, 2): a = action_limit * tanh(u)."""
-        return self.preact_from_features(scan_features(self.trunk, patches), goal)
-
-    def preact_from_features(self, feats: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-        """u (B, 2) from the scan features (``scan_features(self.trunk, patches)``)."""
-        return self.preact_gf(feats, goal_features(goal, self.cfg))
+        return self.preact_gf(scan_features(self.trunk, patches), goal_features(goal, self.cfg))
 
     def preact_gf(self, feats: torch.Tensor, goal_feats: torch.Tensor) -> torch.Tensor:
         """u (B, 2) from the scan features and the goal's features (``goal_features``)."""
