@@ -2,11 +2,14 @@
 
 Prints updates/s on ``--threads`` torch threads (the issue's target: >= 100 updates/s on 2
 cores), split into sampling (numba, on numba's threads when --threads > 1, as the trainer:
-gather + calibrate the 40-frame histories of o and o' into the conv's patches) and the update
-itself; also for the textbook update that recomputes the critic's trunk for the actor loss,
-for scan batches that the update turns into patches itself (torch's im2col), and for the
-trainer's update with torch's max-pool and conv gradient (without ``ssw.rl.conv_pool``). The buffer
-is filled with synthetic frames (the learner's cost does not depend on their content). Optionally (``--env``) also times env steps/s of ``ssw/Train-v0``.
+gather + calibrate the 40-frame histories of o and o' into the non-overlapping blocks that the
+conv's patches are cut from, ``ssw.rl.networks.scan_blocks``) and the update itself. Also for:
+the overlapping patches written by the buffer (the trainer's path before blocks); scan batches
+that the update turns into patches itself (torch's im2col); the textbook update that
+recomputes the critic's trunk for the actor loss; the trainer's update with torch's max-pool
+and conv gradient (without ``ssw.rl.conv_pool``). The buffer is filled with synthetic frames
+(the learner's cost does not depend on their content). Optionally (``--env``) also times env
+steps/s of ``ssw/Train-v0``.
 
     python benchmarks/bench_train.py [--threads 2] [--updates 200] [--env]
                                      [--conv-channels 16] [--trunk-dim 128]
@@ -25,7 +28,7 @@ from host import host_line  # benchmarks/host.py, beside this script
 from ssw.rl import conv_pool
 from ssw.rl.buffer import ReplayBuffer
 from ssw.rl.ddpg import DDPG, Batch, DDPGConfig
-from ssw.rl.networks import NetConfig
+from ssw.rl.networks import NetConfig, uses_blocks
 
 
 def fill(buf: ReplayBuffer, n: int, rng: np.random.Generator) -> None:
@@ -48,7 +51,13 @@ def fill(buf: ReplayBuffer, n: int, rng: np.random.Generator) -> None:
 
 
 def time_learner(
-    agent: DDPG, buf: ReplayBuffer, n: int, batch: int, n_step: int, patches: bool = True
+    agent: DDPG,
+    buf: ReplayBuffer,
+    n: int,
+    batch: int,
+    n_step: int,
+    patches: bool = True,
+    blocks: bool = False,
 ) -> dict:
     """Best-of-chunks timing (chunks of 10 updates): the machine is shared, and the fastest
     chunk is the closest to the learner's own cost; the mean is printed too."""
@@ -56,7 +65,7 @@ def time_learner(
     net = agent.net_cfg
     conv = (net.conv_kernel, net.conv_stride) if patches else None
     for _ in range(10):  # warm-up (numba compile, allocator)
-        agent.update(Batch.from_numpy(buf.sample(batch, gamma, n_step, conv)))
+        agent.update(Batch.from_numpy(buf.sample(batch, gamma, n_step, conv, blocks=blocks)))
     best_s = best_u = float("inf")
     tot = 0.0
     chunks = max(1, n // 10)
@@ -64,7 +73,7 @@ def time_learner(
         t_s = t_u = 0.0
         for _ in range(10):
             t0 = time.perf_counter()
-            b = Batch.from_numpy(buf.sample(batch, gamma, n_step, conv))
+            b = Batch.from_numpy(buf.sample(batch, gamma, n_step, conv, blocks=blocks))
             t1 = time.perf_counter()
             agent.update(b)
             t2 = time.perf_counter()
@@ -128,14 +137,16 @@ def main() -> None:
         f"replay: {buf.nbytes / buf.capacity:.0f} B per transition of capacity "
         f"-> {buf.nbytes / buf.capacity * 1e6 / 2**30:.2f} GiB per 1M transitions"
     )
+    blocks = uses_blocks(net)
     variants = (
-        (True, True, "trainer's (patches from the buffer, reused critic features)"),
-        (True, False, "scan batches + torch im2col, reused critic features      "),
-        (False, True, "textbook (critic recomputed for the actor), patches      "),
+        (True, True, blocks, "trainer's (blocks from the buffer, reused critic features)"),
+        (True, True, False, "overlapping patches from the buffer, reused critic features"),
+        (True, False, False, "scan batches + torch im2col, reused critic features        "),
+        (False, True, blocks, "textbook (critic recomputed for the actor), blocks        "),
     )
-    for reuse, patches, label in variants:
+    for reuse, patches, blk, label in variants:
         agent = DDPG(net, DDPGConfig(reuse_critic_features=reuse), seed=0)
-        r = time_learner(agent, buf, args.updates, args.batch, args.n_step, patches)
+        r = time_learner(agent, buf, args.updates, args.batch, args.n_step, patches, blk)
         print_result(label, r)
     # The trainer's update with torch's max-pool + conv weight gradient instead of
     # ssw.rl.conv_pool's (what that module saves).
@@ -143,7 +154,7 @@ def main() -> None:
     conv_pool.supported = lambda *a: False
     try:
         agent = DDPG(net, DDPGConfig(), seed=0)
-        r = time_learner(agent, buf, args.updates, args.batch, args.n_step, True)
+        r = time_learner(agent, buf, args.updates, args.batch, args.n_step, True, blocks)
     finally:
         conv_pool.supported = supported
     print_result("trainer's, torch's max-pool + conv gradient (no conv_pool)", r)

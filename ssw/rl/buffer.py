@@ -18,6 +18,11 @@ max_range / 65535 (0.15 mm at 10 m, far below the laser's 1 cm noise; 0 and max_
 exact), so a sampled history equals the env's observation to within 0.08 mm, and equals
 ``calibrate_history`` of the stored (decoded) frames exactly.
 
+The learner reads a sampled history as the conv's patches (``history_patches``) or, where the
+conv's patches tile it in pairs of non-overlapping blocks (``blocks_fit``: the shipped (4, 16)
+kernel at stride (4, 8)), as those blocks (``history_blocks``): the same numbers in another
+order, half the bytes of the patches.
+
 Per slot: 2 x 216 uint16 frames (864 B) + 2 float64 headings + goal, action, reward, flags
 and the episode start index: 919 B. ``ReplayBuffer(capacity)`` holds ``capacity`` transitions
 plus ``capacity // 4`` reset slots (episodes of >= 4 steps on average; with shorter episodes
@@ -44,6 +49,24 @@ import numpy as np
 from numba import njit, prange
 
 from ssw.rl.checkpoint import current_umask
+
+
+def blocks_fit(
+    kernel: tuple[int, int], stride: tuple[int, int], n_frames: int, n_beams: int
+) -> bool:
+    """Whether a conv of ``kernel`` / ``stride`` (time, beams) over (n_frames, n_beams)
+    histories reads non-overlapping blocks of stride size, two per patch along the beams:
+    kernel = (st, 2 sb), and st, sb divide n_frames, n_beams (the shipped (4, 16) / (4, 8))."""
+    (kt, kb), (st, sb) = kernel, stride
+    return (
+        min(st, sb) >= 1
+        and kt == st
+        and kb == 2 * sb
+        and n_frames % st == 0
+        and n_beams % sb == 0
+        and n_beams // sb >= 2
+    )
+
 
 #: Reset slots allowed per transition of capacity (see module doc).
 RESET_RESERVE = 0.25
@@ -154,6 +177,46 @@ def _gather_patches_parallel(
     mr = np.float32(max_range)
     for b in prange(idx.shape[0]):
         _patches_of(codes, heads, scale, idx, b, beam_step_rad, mr, kt, kb, st, sb, rows[b], out)
+
+
+@njit(cache=True)
+def _blocks_of(
+    codes, heads, scale, idx, b, beam_step_rad, mr, st, sb, row, out
+):  # pragma: no cover
+    """out[b] (T', NB, st, sb) = the calibrated history of flat frames idx[b] cut into
+    non-overlapping blocks of st frames x sb beams (``ssw.rl.networks.scan_blocks``):
+    out[b, t, n, k, c] = history[t st + k, n sb + c]. ``row`` is scratch (n_beams,) float32."""
+    n_frames = idx.shape[1]
+    t_out, n_blocks = out.shape[1], out.shape[2]
+    ref = heads[idx[b, n_frames - 1]]
+    for t in range(t_out):
+        for k in range(st):
+            _calibrated_row(codes, heads, scale, idx[b, t * st + k], ref, beam_step_rad, mr, row)
+            for n in range(n_blocks):
+                j0 = n * sb
+                for c in range(sb):
+                    out[b, t, n, k, c] = row[j0 + c]
+
+
+@njit(cache=True)
+def _gather_blocks(
+    codes, heads, scale, idx, beam_step_rad, max_range, st, sb, rows, out
+):  # pragma: no cover
+    """``_blocks_of`` for every batch item, serially (``rows``: (1, n_beams) scratch)."""
+    mr = np.float32(max_range)
+    for b in range(idx.shape[0]):
+        _blocks_of(codes, heads, scale, idx, b, beam_step_rad, mr, st, sb, rows[0], out)
+
+
+@njit(cache=True, parallel=True)
+def _gather_blocks_parallel(
+    codes, heads, scale, idx, beam_step_rad, max_range, st, sb, rows, out
+):  # pragma: no cover
+    """``_blocks_of`` for every batch item on numba's threads (``rows``: (B, n_beams)), as
+    ``_gather_patches_parallel``."""
+    mr = np.float32(max_range)
+    for b in prange(idx.shape[0]):
+        _blocks_of(codes, heads, scale, idx, b, beam_step_rad, mr, st, sb, rows[b], out)
 
 
 class ReplayBuffer:
@@ -391,6 +454,35 @@ class ReplayBuffer:
             _gather_patches(*src, kt, kb, st, sb, rows, out)
         return out
 
+    def history_blocks(
+        self,
+        end_slot: np.ndarray,
+        start_slot: np.ndarray,
+        kernel: tuple[int, int],
+        stride: tuple[int, int],
+    ) -> np.ndarray:
+        """``scan_blocks(history(end_slot, start_slot))`` for a conv of ``kernel`` / ``stride``
+        whose patches tile the history in blocks (``ssw.rl.networks.blocks_fit``): (B, T', NB,
+        st, sb) float32, the history's own numbers in another order, half the bytes of the
+        overlapping patches (see ``ssw.rl.conv_pool``)."""
+        if not blocks_fit(kernel, stride, self.n_frames, self.n_beams):
+            raise ValueError(
+                f"conv kernel {kernel} / stride {stride} do not tile ({self.n_frames}, "
+                f"{self.n_beams}) histories in blocks (needs kernel = (st, 2 sb) for stride "
+                f"(st, sb) dividing the history)"
+            )
+        (st, sb) = stride
+        src = self._gather_source(end_slot, start_slot)
+        shape = (len(src[3]), self.n_frames // st, self.n_beams // sb, st, sb)
+        out = np.empty(shape, dtype=np.float32)
+        if self.parallel:
+            rows = np.empty((len(out), self.n_beams), dtype=np.float32)
+            _gather_blocks_parallel(*src, st, sb, rows, out)
+        else:
+            rows = np.empty((1, self.n_beams), dtype=np.float32)
+            _gather_blocks(*src, st, sb, rows, out)
+        return out
+
     def stored_frames(self, slot: int) -> np.ndarray:
         """The frames of global slot ``slot`` as stored, decoded to float32 [m] (fps, n_beams)."""
         return self._table[self.frames[slot % self.n_slots]]
@@ -403,11 +495,14 @@ class ReplayBuffer:
         patches: tuple[tuple[int, int], tuple[int, int]] | None = None,
         terminal_frac: float = 0.0,
         terminal_window: int = 10,
+        blocks: bool = False,
     ) -> dict[str, np.ndarray]:
         """A minibatch of transitions as float32 arrays (keys of ``ssw.rl.ddpg.Batch``).
 
         ``patches`` = (kernel, stride) of the networks' convolution: ``scan`` / ``next_scan``
-        come as their conv patches (``history_patches``), which the DDPG update takes as is.
+        come as their conv patches (``history_patches``), which the DDPG update takes as is;
+        with ``blocks`` too, as the non-overlapping blocks those patches are cut from
+        (``history_blocks``, half the bytes; the trainer's path where the conv allows it).
 
         Uniform over the held transitions, except that ``terminal_frac`` of the batch (rounded)
         is drawn from the last ``terminal_window`` steps before terminated transitions (goal or
@@ -425,7 +520,7 @@ class ReplayBuffer:
             raise ValueError(f"terminal_window must be >= 1, got {terminal_window}")
         near = self._sample_near_terminal(int(round(terminal_frac * batch_size)), terminal_window)
         k = self._sample_slots(batch_size - len(near))
-        return self.transitions(np.concatenate((near, k)), gamma, n_step, patches)
+        return self.transitions(np.concatenate((near, k)), gamma, n_step, patches, blocks)
 
     def transitions(
         self,
@@ -433,8 +528,11 @@ class ReplayBuffer:
         gamma: float,
         n_step: int = 1,
         patches: tuple[tuple[int, int], tuple[int, int]] | None = None,
+        blocks: bool = False,
     ) -> dict[str, np.ndarray]:
         """The transitions of global step slots ``k`` (B,) (see ``sample``)."""
+        if blocks and patches is None:
+            raise ValueError("ReplayBuffer: blocks=True needs the conv's (kernel, stride)")
         if n_step < 1:
             raise ValueError(f"n_step must be >= 1, got {n_step}")
         k = np.asarray(k, dtype=np.int64)
@@ -460,6 +558,8 @@ class ReplayBuffer:
         ends, starts = np.concatenate((k - 1, last)), np.concatenate((start, start))
         if patches is None:
             both = self.history(ends, starts)
+        elif blocks:
+            both = self.history_blocks(ends, starts, *patches)
         else:
             both = self.history_patches(ends, starts, *patches)
         scan, next_scan = both[: len(k)], both[len(k) :]

@@ -84,7 +84,8 @@ class Batch:
     """A minibatch of transitions as float32 tensors (B = batch size).
 
     scan/next_scan: o_m (B, n_frames, n_beams) [m], or its conv patches (B, T', N', kt kb)
-    (``ssw.rl.networks.scan_patches``); goal/next_goal (B, 4); action (B, 2); reward (B,) (n-step discounted sum);
+    (``ssw.rl.networks.scan_patches``), or the blocks they are cut from (B, T', NB, st, sb)
+    (``scan_blocks``, the trainer's where the conv allows it); goal/next_goal (B, 4); action (B, 2); reward (B,) (n-step discounted sum);
     discount (B,) = gamma^n (1 - terminated).
     """
 
@@ -147,7 +148,8 @@ class DDPG:
 
     # ------------------------------------------------------------------ learning
     def _patches(self, scan: torch.Tensor) -> torch.Tensor:
-        return scan if scan.ndim == 4 else scan_patches(scan, self.net_cfg)
+        # scans (B, T, N) -> patches; patches (B, T', N', K) or blocks (B, T', NB, st, sb) as is
+        return scan_patches(scan, self.net_cfg) if scan.ndim == 3 else scan
 
     def update(self, b: Batch, update_actor: bool = True) -> dict[str, float]:
         """One DDPG step on minibatch ``b``; returns the losses and the mean Q. With

@@ -43,6 +43,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from ssw.rl import conv_pool
+from ssw.rl.buffer import blocks_fit
 
 
 @dataclass(frozen=True)
@@ -163,6 +164,38 @@ def scan_patches(scan_m: torch.Tensor, cfg: NetConfig) -> torch.Tensor:
     return p.reshape(*p.shape[:3], kt * kb)  # the one copy
 
 
+def scan_blocks(scan_m: torch.Tensor, cfg: NetConfig) -> torch.Tensor:
+    """o_m (B, T, N) [m] cut into non-overlapping blocks of stride size, (B, T', NB, st, sb):
+    blocks[b, t, n, k, c] = scan_m[b, t st + k, n sb + c], for a conv whose patches are two
+    neighbouring blocks (``uses_blocks``; the shipped kernel (4, 16) at stride (4, 8)). The
+    scan's own numbers, half the bytes of ``scan_patches`` (each beam is in two patches)."""
+    (st, sb) = cfg.conv_stride
+    b, t, n = scan_m.shape
+    return scan_m.reshape(b, t // st, st, n // sb, sb).permute(0, 1, 3, 2, 4).contiguous()
+
+
+def uses_blocks(cfg: NetConfig) -> bool:
+    """Whether the conv's patches tile o_m as pairs of blocks (``scan_blocks``)."""
+    return blocks_fit(cfg.conv_kernel, cfg.conv_stride, cfg.n_frames, cfg.n_beams)
+
+
+def patches_from_blocks(blocks: torch.Tensor) -> torch.Tensor:
+    """``scan_patches`` (B, T', NB - 1, st 2 sb) of the scan that ``scan_blocks`` cut into
+    ``blocks`` (B, T', NB, st, sb): patch (t, n) is blocks n and n + 1 side by side."""
+    pair = torch.cat((blocks[:, :, :-1], blocks[:, :, 1:]), dim=-1)  # (B, T', N', st, 2 sb)
+    return pair.reshape(*pair.shape[:3], -1)
+
+
+def as_patches(scan: torch.Tensor, cfg: NetConfig) -> torch.Tensor:
+    """The conv's patches of an observation batch given as scans (B, T, N) [m], as patches
+    (B, T', N', K) (returned as is) or as blocks (B, T', NB, st, sb)."""
+    if scan.ndim == 3:
+        return scan_patches(scan, cfg)
+    if scan.ndim == 5:
+        return patches_from_blocks(scan)
+    return scan
+
+
 def _patch_row(row: int, cfg: NetConfig) -> tuple[int, int]:
     """(time patch, row offset inside it) that holds frame ``row`` of o_m."""
     (kt, _), (st, _) = cfg.conv_kernel, cfg.conv_stride
@@ -178,8 +211,11 @@ def _patch_row(row: int, cfg: NetConfig) -> tuple[int, int]:
 
 
 def frame_from_patches(patches: torch.Tensor, row: int, cfg: NetConfig) -> torch.Tensor:
-    """Frame ``row`` of o_m (B, n_beams) [m], read back from ``scan_patches`` (B, T', N', kt kb)."""
-    (_, kb), (_, sb) = cfg.conv_kernel, cfg.conv_stride
+    """Frame ``row`` of o_m (B, n_beams) [m], read back from ``scan_patches`` (B, T', N', kt kb)
+    or from ``scan_blocks`` (B, T', NB, st, sb)."""
+    (_, kb), (st, sb) = cfg.conv_kernel, cfg.conv_stride
+    if patches.ndim == 5:
+        return patches[:, row // st, :, row % st, :].flatten(1)
     tp, off = _patch_row(row, cfg)
     rows = patches[:, tp, :, off * kb : (off + 1) * kb]  # (B, N', kb)
     # Each patch starts sb beams after the one before: its first sb beams, then the whole last one.
@@ -223,7 +259,9 @@ class ScanTrunk(nn.Module):
     (B, T', N', C), i.e. NCHW in channels-last strides, which max_pool2d reads without a copy,
     and it is flattened in that (time, beam, channel) order, also without a copy. The max-pool
     and the conv's weight gradient run in ``ssw.rl.conv_pool`` (the same forward numbers, the
-    gradient computed over the pool's winning positions only) where it covers the input.
+    gradient computed over the pool's winning positions only) where it covers the input. Its
+    inputs: the patches (``scan_patches``) or, the trainer's, the blocks they are cut from
+    (``scan_blocks``, where ``uses_blocks``).
     """
 
     def __init__(self, cfg: NetConfig) -> None:
@@ -245,8 +283,10 @@ class ScanTrunk(nn.Module):
         return w.reshape(w.shape[0], -1) * (1.0 / self.cfg.range_max_m)
 
     def conv(self, patches: torch.Tensor) -> torch.Tensor:
-        """Patches (B, T', N', kt kb) of the scan [m] -> conv output without bias, (B, C, T', N')
-        in channels-last strides = F.conv2d(scan / range_max_m, conv_weight, None, stride)."""
+        """Patches (B, T', N', kt kb) (or blocks, ``as_patches``) of the scan [m] -> conv output
+        without bias, (B, C, T', N') in channels-last strides = F.conv2d(scan / range_max_m,
+        conv_weight, None, stride)."""
+        patches = as_patches(patches, self.cfg)
         b, t_out, n_out, k = patches.shape
         y = torch.mm(patches.reshape(-1, k), self._weight_2d().t())  # (B T' N', C)
         return y.reshape(b, t_out, n_out, -1).permute(0, 3, 1, 2)
@@ -261,7 +301,7 @@ class ScanTrunk(nn.Module):
         return F.relu(h + self.conv_bias)
 
     def encode(self, patches: torch.Tensor) -> torch.Tensor:
-        """Trunk features (B, trunk_dim) from ``scan_patches``."""
+        """Trunk features (B, trunk_dim) from ``scan_patches`` (or ``scan_blocks``)."""
         return self.encode_pooled(self.pooled(patches))
 
     def encode_pooled(self, pooled: torch.Tensor) -> torch.Tensor:

@@ -42,7 +42,7 @@ from ssw.rl.buffer import ReplayBuffer
 from ssw.rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from ssw.rl.config import TrainConfig, train_config_from_dict, train_config_to_dict
 from ssw.rl.ddpg import DDPG, Batch
-from ssw.rl.networks import expand_near_weights
+from ssw.rl.networks import expand_near_weights, uses_blocks
 from ssw.rl.noise import ExplorationNoise
 from ssw.rl.rollout import (
     ACTION_LIMIT,
@@ -175,8 +175,10 @@ def train(
             f"expects {cfg.net.n_frames} x {cfg.net.n_beams}"
         )
     agent = DDPG(cfg.net, cfg.ddpg, seed=cfg.seed)
-    # Minibatches come as the conv's patches, built by the buffer's kernel (no im2col copy).
+    # Minibatches come as the conv's patches, built by the buffer's kernel (no im2col copy),
+    # as the non-overlapping blocks they are cut from where the conv allows (half the bytes).
     conv = (cfg.net.conv_kernel, cfg.net.conv_stride)
+    blocks = uses_blocks(cfg.net)
     buffer = ReplayBuffer(
         cfg.buffer_size,
         geom.n_frames,
@@ -376,6 +378,7 @@ def train(
                         conv,
                         terminal_frac=cfg.terminal_oversample,
                         terminal_window=cfg.terminal_window,
+                        blocks=blocks,
                     )
                     out = agent.update(
                         Batch.from_numpy(batch),

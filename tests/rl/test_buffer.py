@@ -236,6 +236,42 @@ def test_patches_equal_im2col_of_the_sampled_histories(kernel, stride, parallel)
         buf.transitions(k, 0.99, 1, patches=((41, 16), (4, 8)))
 
 
+@pytest.mark.parametrize("parallel", [False, True])
+@pytest.mark.parametrize("kernel, stride", [((4, 16), (4, 8)), ((2, 6), (2, 3))])
+def test_blocks_are_the_sampled_histories_cut_into_blocks(kernel, stride, parallel):
+    """``sample(..., patches=conv, blocks=True)`` (the trainer's path for the shipped conv)
+    writes the history's own numbers in blocks: exactly ``scan_blocks`` of the history, and
+    the patches read back from them are exactly the overlapping patches."""
+    import torch
+
+    from ssw.rl.buffer import blocks_fit
+    from ssw.rl.networks import NetConfig, patches_from_blocks, scan_blocks
+
+    buf = ReplayBuffer(2000, seed=3)
+    _fill(buf, np.random.default_rng(6), 12)
+    buf.parallel = parallel
+    net = NetConfig(conv_kernel=kernel, conv_stride=stride, pool=(1, 1))
+    assert blocks_fit(kernel, stride, 40, 216)
+    k = buf._sample_slots(64)
+    plain = buf.transitions(k, 0.99, 3)
+    blk = buf.transitions(k, 0.99, 3, patches=(kernel, stride), blocks=True)
+    pat = buf.transitions(k, 0.99, 3, patches=(kernel, stride))
+    st, sb = stride
+    for key in ("scan", "next_scan"):
+        ref = scan_blocks(torch.from_numpy(plain[key]), net).numpy()
+        assert blk[key].shape == (64, 40 // st, 216 // sb, st, sb) == ref.shape
+        np.testing.assert_array_equal(blk[key], ref)
+        np.testing.assert_array_equal(patches_from_blocks(torch.from_numpy(blk[key])), pat[key])
+    for key in ("goal", "action", "reward", "next_goal", "discount"):
+        np.testing.assert_array_equal(blk[key], plain[key])
+    for bad in (((3, 15), (1, 5)), ((4, 16), (4, 5)), ((4, 14), (4, 7))):
+        assert not blocks_fit(*bad, 40, 216)
+        with pytest.raises(ValueError, match="do not tile"):
+            buf.transitions(k, 0.99, 1, patches=bad, blocks=True)
+    with pytest.raises(ValueError, match="needs the conv"):
+        buf.transitions(k, 0.99, 1, blocks=True)
+
+
 def test_save_load_round_trip(tmp_path):
     buf = ReplayBuffer(300, seed=2)
     _fill(buf, np.random.default_rng(5), 4)

@@ -166,3 +166,84 @@ def test_shared_product_rejects_mismatched_biases():
         conv_pool.conv_pool_multi(patches, [w, w], (2, 2), [torch.zeros(16)])
     with pytest.raises(ValueError, match="one per weight"):
         conv_pool.conv_pool_multi(patches, [w], (2, 2), [torch.zeros(8)])
+
+
+BLOCK_CFGS = [CFG, NetConfig(conv_kernel=(2, 6), conv_stride=(2, 3), pool=(2, 2))]
+
+
+@pytest.mark.parametrize("cfg", BLOCK_CFGS, ids=["shipped-4x16", "2x6"])
+@pytest.mark.parametrize("pool", [(2, 2), (1, 4), (4, 1)])
+@pytest.mark.parametrize("threads", [1, 2])
+def test_blocks_give_the_patches_conv_pool_and_gradient(cfg, pool, threads):
+    # The trainer's batches: the scan cut into non-overlapping blocks (half the bytes); the
+    # conv is two half products, one of them shifted by a block. Against torch's ops on the
+    # patches: the same maxima up to float32 rounding of the sum, the same weight gradient.
+    from ssw.rl.networks import scan_blocks, uses_blocks
+
+    assert uses_blocks(cfg)
+    g = torch.Generator().manual_seed(3)
+    scan = torch.rand(8, cfg.n_frames, cfg.n_beams, generator=g) * 10.0
+    patches, blocks = scan_patches(scan, cfg), scan_blocks(scan, cfg)
+    assert blocks.numel() == scan.numel() < patches.numel()
+    w = (torch.rand(16, patches.shape[3], generator=g) - 0.5) * 0.05
+    w_ref, w_new = w.clone().requires_grad_(), w.clone().requires_grad_()
+    old = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        ref = _torch_conv_pool(patches, w_ref, pool)
+        new = conv_pool.conv_pool(blocks, w_new, pool)
+        assert new.shape == ref.shape
+        assert torch.allclose(new, ref, rtol=1e-5, atol=1e-6)
+        up = torch.randn(ref.shape, generator=g) * (torch.rand(ref.shape, generator=g) > 0.5)
+        (ref * up).sum().backward()
+        (new * up).sum().backward()
+    finally:
+        torch.set_num_threads(old)
+    scale = float(w_ref.grad.abs().max())
+    assert scale > 1.0
+    assert float((w_new.grad - w_ref.grad).abs().max()) <= 1e-5 * scale
+
+
+@pytest.mark.parametrize("cfg", BLOCK_CFGS, ids=["shipped-4x16", "2x6"])
+def test_shared_product_on_blocks_is_the_trunks_on_patches(cfg):
+    # Two trunks through one (two-half) product on the blocks, bias and ReLU in the pool's
+    # kernel, against each trunk on its own on the patches through torch's ops.
+    from ssw.rl.networks import scan_blocks
+
+    torch.manual_seed(11)
+    a, b = ScanTrunk(cfg), ScanTrunk(cfg)
+    with torch.no_grad():
+        a.conv_bias.uniform_(-0.3, 0.3)
+        b.conv_bias.uniform_(-0.3, 0.3)
+    ref_a, ref_b = ScanTrunk(cfg), ScanTrunk(cfg)
+    ref_a.load_state_dict(a.state_dict())
+    ref_b.load_state_dict(b.state_dict())
+    scan = torch.rand(16, cfg.n_frames, cfg.n_beams, generator=torch.Generator().manual_seed(2))
+    scan = scan * 10.0
+    fa, fb = shared_scan_features([a, b], scan_blocks(scan, cfg))
+    supported = conv_pool.supported
+    try:
+        conv_pool.supported = lambda *x: False
+        patches = scan_patches(scan, cfg)
+        ra, rb = ref_a.encode(patches), ref_b.encode(patches)
+        # Where conv_pool does not cover the input, the trunk reads the blocks as patches.
+        assert torch.equal(ref_a.encode(scan_blocks(scan, cfg)), ra)
+    finally:
+        conv_pool.supported = supported
+    assert torch.allclose(fa, ra, rtol=1e-5, atol=1e-6)
+    assert torch.allclose(fb, rb, rtol=1e-5, atol=1e-6)
+    (fa.square().sum() + 2.0 * fb.square().sum()).backward()
+    (ra.square().sum() + 2.0 * rb.square().sum()).backward()
+    for net, ref in ((a, ref_a), (b, ref_b)):
+        for (name, p), (_, q) in zip(net.named_parameters(), ref.named_parameters(), strict=True):
+            scale = float(q.grad.abs().max())
+            assert scale > 0.0, name
+            assert float((p.grad - q.grad).abs().max()) <= 1e-4 * scale, name
+
+
+def test_blocks_reject_a_kernel_of_the_wrong_width():
+    from ssw.rl.networks import scan_blocks
+
+    blocks = scan_blocks(torch.rand(2, 40, 216), CFG)
+    with pytest.raises(ValueError, match="does not match patches"):
+        conv_pool.conv_pool(blocks, torch.zeros(16, 32), (2, 2))

@@ -210,3 +210,24 @@ def test_shared_conv_product_is_the_one_trunk_at_a_time_update(monkeypatch):
         for p, q, q0 in zip(f, s_, s0, strict=True):
             assert float((q - q0).abs().max()) > 0.0, name  # the updates moved it
             assert float((p - q).abs().max()) <= 1e-5 * max(1.0, float(q.abs().max())), name
+
+
+def test_update_on_blocks_is_the_update_on_scans():
+    # The trainer hands the update its batches as blocks (half the bytes of the patches):
+    # 20 updates on them against 20 on the same scans (torch's im2col patches). The same
+    # parameters up to float32 rounding (each conv value is a sum of two half products).
+    from ssw.rl.networks import scan_blocks, uses_blocks
+
+    net = NetConfig()
+    assert uses_blocks(net)
+    on_blocks, on_scans, start = (DDPG(net, DDPGConfig(), seed=5) for _ in range(3))
+    for i in range(20):
+        b = _batch(200 + i, n=32)
+        on_scans.update(b)
+        b.scan, b.next_scan = scan_blocks(b.scan, net), scan_blocks(b.next_scan, net)
+        on_blocks.update(b)
+    for name in ("actor", "critic", "actor_target", "critic_target"):
+        f, s_, s0 = (getattr(a, name).parameters() for a in (on_blocks, on_scans, start))
+        for p, q, q0 in zip(f, s_, s0, strict=True):
+            assert float((q - q0).abs().max()) > 0.0, name
+            assert float((p - q).abs().max()) <= 1e-5 * max(1.0, float(q.abs().max())), name

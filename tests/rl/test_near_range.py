@@ -17,6 +17,7 @@ from ssw.rl.networks import (
     expand_near_weights,
     frame_from_patches,
     near_range_features,
+    scan_blocks,
     scan_patches,
 )
 from ssw.rl.trainer import load_init_weights, policy_payload
@@ -36,6 +37,18 @@ def test_frames_read_back_from_patches_exactly(kernel, stride):
     p = scan_patches(scan, cfg)
     for row in (39, 29, 20, 0):
         assert torch.equal(frame_from_patches(p, row, cfg), scan[:, row])
+
+
+@pytest.mark.parametrize("kernel,stride", [((4, 16), (4, 8)), ((2, 6), (2, 3))])
+def test_frames_and_near_features_read_back_from_blocks_exactly(kernel, stride):
+    # The trainer's batches come as blocks (scan_blocks) where the conv allows it.
+    cfg = NetConfig(conv_kernel=kernel, conv_stride=stride, pool=(1, 1), near_sectors=12)
+    scan = _scan()
+    x = scan_blocks(scan, cfg)
+    for row in range(40):
+        assert torch.equal(frame_from_patches(x, row, cfg), scan[:, row])
+    ref = near_range_features(scan_patches(scan, cfg), cfg)
+    assert torch.equal(near_range_features(x, cfg), ref)
 
 
 def test_near_features_match_numpy():
