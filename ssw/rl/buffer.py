@@ -444,14 +444,23 @@ class ReplayBuffer:
                 f"conv kernel {kernel} / stride {stride} do not fit ({self.n_frames}, "
                 f"{self.n_beams}) histories"
             )
+        return self._gather(
+            end_slot,
+            start_slot,
+            (t_out, n_out, kt * kb),
+            (_gather_patches_parallel if self.parallel else _gather_patches),
+            (kt, kb, st, sb),
+        )
+
+    def _gather(
+        self, end_slot: np.ndarray, start_slot: np.ndarray, shape: tuple, kernel, args: tuple
+    ) -> np.ndarray:
+        """Run a gather kernel (serial or parallel, ``self.parallel``) into a new float32
+        (B, *shape) array, with its (1 or B, n_beams) row scratch."""
         src = self._gather_source(end_slot, start_slot)
-        out = np.empty((len(src[3]), t_out, n_out, kt * kb), dtype=np.float32)
-        if self.parallel:
-            rows = np.empty((len(out), self.n_beams), dtype=np.float32)
-            _gather_patches_parallel(*src, kt, kb, st, sb, rows, out)
-        else:
-            rows = np.empty((1, self.n_beams), dtype=np.float32)
-            _gather_patches(*src, kt, kb, st, sb, rows, out)
+        out = np.empty((len(src[3]), *shape), dtype=np.float32)
+        rows = np.empty((len(out) if self.parallel else 1, self.n_beams), dtype=np.float32)
+        kernel(*src, *args, rows, out)
         return out
 
     def history_blocks(
@@ -472,16 +481,13 @@ class ReplayBuffer:
                 f"(st, sb) dividing the history)"
             )
         (st, sb) = stride
-        src = self._gather_source(end_slot, start_slot)
-        shape = (len(src[3]), self.n_frames // st, self.n_beams // sb, st, sb)
-        out = np.empty(shape, dtype=np.float32)
-        if self.parallel:
-            rows = np.empty((len(out), self.n_beams), dtype=np.float32)
-            _gather_blocks_parallel(*src, st, sb, rows, out)
-        else:
-            rows = np.empty((1, self.n_beams), dtype=np.float32)
-            _gather_blocks(*src, st, sb, rows, out)
-        return out
+        return self._gather(
+            end_slot,
+            start_slot,
+            (self.n_frames // st, self.n_beams // sb, st, sb),
+            (_gather_blocks_parallel if self.parallel else _gather_blocks),
+            (st, sb),
+        )
 
     def stored_frames(self, slot: int) -> np.ndarray:
         """The frames of global slot ``slot`` as stored, decoded to float32 [m] (fps, n_beams)."""
