@@ -6,7 +6,10 @@ settles on a spin, a_y near +1.5, and the validation episodes time out), and any
 update's float32 rounding draws the outcome anew. Measured in session 16 with the shared conv
 product: 6,000 env steps passed seeds 1-3 and failed seed 0 (success 0.07); 8,000 steps pass
 seeds 0-3 and 5 and fail seed 4 (0.03). With ``ddpg.actor_preact_l2 = 1e-3`` the rate is the
-same at 8,000 steps (seeds 0-4 pass, seed 5 fails with 0.07)."""
+same at 8,000 steps (seeds 0-4 pass, seed 5 fails with 0.07). Session 17, with the batches
+as blocks (``ssw.rl.networks.scan_blocks``; the same update up to float32 rounding): 8,000
+steps pass all of seeds 0-5, success 1.00 except seed 2 (0.93), 87-99 s per seed (the test's
+config plus ``seed=N``)."""
 
 from __future__ import annotations
 
@@ -30,6 +33,7 @@ def _success(agent: DDPG, cfg) -> float:
 
 
 # In CI (issue 4: <= 5 min): 107 s at 8,000 steps (94 s at 6,000) on an idle 2-core machine
+# in session 16, 87-99 s with the blocks of session 17
 # (the whole test, both success evaluations included). It is CPU-bound: on a machine shared with other jobs it takes
 # proportionally longer (365 s beside a 2-worker evaluation, > 10 min under 2 trainings).
 def test_ddpg_learns_to_reach_the_goal_in_an_empty_room(tmp_path):
