@@ -202,13 +202,12 @@ def supported(patches: torch.Tensor, pool: tuple[int, int]) -> bool:
     """Whether ``conv_pool`` covers this input, the conv's patches (B, T', N', K) or its
     blocks (B, T', NB, st, sb) (``ssw.rl.networks.scan_blocks``), and pooling window (else:
     torch's ops)."""
-    if torch.jit.is_tracing():  # first: under a trace, shapes are traced values
+    if torch.jit.is_tracing() or patches.ndim not in (4, 5):  # tracing: shapes are traced
         return False
     ncol = patches.shape[2] - 1 if patches.ndim == 5 else patches.shape[2]
     return (
         patches.dtype == torch.float32
         and patches.device.type == "cpu"
-        and patches.ndim in (4, 5)
         and not patches.requires_grad
         and pool[0] * pool[1] == 4
         and patches.shape[1] >= pool[0]

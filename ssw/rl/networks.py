@@ -169,6 +169,11 @@ def scan_blocks(scan_m: torch.Tensor, cfg: NetConfig) -> torch.Tensor:
     blocks[b, t, n, k, c] = scan_m[b, t st + k, n sb + c], for a conv whose patches are two
     neighbouring blocks (``uses_blocks``; the shipped kernel (4, 16) at stride (4, 8)). The
     scan's own numbers, half the bytes of ``scan_patches`` (each beam is in two patches)."""
+    if not uses_blocks(cfg):
+        raise ValueError(
+            f"NetConfig: conv kernel {cfg.conv_kernel} / stride {cfg.conv_stride} do not tile "
+            f"({cfg.n_frames}, {cfg.n_beams}) scans in blocks (needs kernel = (st, 2 sb))"
+        )
     (st, sb) = cfg.conv_stride
     b, t, n = scan_m.shape
     return scan_m.reshape(b, t // st, st, n // sb, sb).permute(0, 1, 3, 2, 4).contiguous()

@@ -115,6 +115,8 @@ def test_what_it_does_not_cover():
     assert not conv_pool.supported(patches, (2, 3))  # 6-position windows: torch's pool
     assert not conv_pool.supported(patches.double(), (2, 2))
     assert not conv_pool.supported(patches.clone().requires_grad_(), (2, 2))
+    assert not conv_pool.supported(patches[0, 0], (2, 2))  # 2-D: neither patches nor blocks
+    assert not conv_pool.supported(patches[..., None, None], (2, 2))  # 6-D
     with pytest.raises(ValueError, match="pooling window of 4 positions"):
         conv_pool.conv_pool(patches, w, (3, 3))
     with pytest.raises(ValueError, match="does not match patches"):

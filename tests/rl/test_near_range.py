@@ -49,6 +49,8 @@ def test_frames_and_near_features_read_back_from_blocks_exactly(kernel, stride):
         assert torch.equal(frame_from_patches(x, row, cfg), scan[:, row])
     ref = near_range_features(scan_patches(scan, cfg), cfg)
     assert torch.equal(near_range_features(x, cfg), ref)
+    with pytest.raises(ValueError, match="do not tile"):
+        scan_blocks(scan, NetConfig(conv_kernel=(3, 15), conv_stride=(1, 5), pool=(1, 1)))
 
 
 def test_near_features_match_numpy():
