@@ -180,43 +180,66 @@ def _gather_patches_parallel(
 
 
 @njit(cache=True)
-def _blocks_of(
-    codes, heads, scale, idx, b, beam_step_rad, mr, st, sb, row, out
-):  # pragma: no cover
+def _blocks_of(codes, heads, scale, idx, b, beam_step_rad, mr, st, sb, out):  # pragma: no cover
     """out[b] (T', NB, st, sb) = the calibrated history of flat frames idx[b] cut into
     non-overlapping blocks of st frames x sb beams (``ssw.rl.networks.scan_blocks``):
-    out[b, t, n, k, c] = history[t st + k, n sb + c]. ``row`` is scratch (n_beams,) float32."""
+    out[b, t, n, k, c] = history[t st + k, n sb + c].
+
+    ``_calibrated_row``'s numbers (shift, fill with max_range, decode), written straight into
+    the blocks: a block wholly inside the shifted field of view is one branch-free loop, the
+    (at most two) blocks across its edges go beam by beam. Measured: 1.8 ms instead of 2.5 ms
+    for o and o' of a batch of 128 (2 threads) against calibrating each frame into a scratch
+    row and copying that into the blocks."""
     n_frames = idx.shape[1]
+    n_beams = codes.shape[1]
     t_out, n_blocks = out.shape[1], out.shape[2]
     ref = heads[idx[b, n_frames - 1]]
     for t in range(t_out):
         for k in range(st):
-            _calibrated_row(codes, heads, scale, idx[b, t * st + k], ref, beam_step_rad, mr, row)
+            r = idx[b, t * st + k]
+            a = heads[r] - ref
+            w = (a + np.pi) % (2.0 * np.pi) - np.pi
+            s = int(np.rint(w / beam_step_rad))
+            s = min(max(s, -n_beams), n_beams)
+            lo = max(s, 0)
+            hi = min(n_beams + s, n_beams)
+            src = codes[r]
             for n in range(n_blocks):
+                o = out[b, t, n, k]
                 j0 = n * sb
-                for c in range(sb):
-                    out[b, t, n, k, c] = row[j0 + c]
+                if j0 >= lo and j0 + sb <= hi:
+                    for c in range(sb):
+                        code = src[j0 + c - s]
+                        o[c] = mr if code == CODE_MAX else np.float32(code * scale)
+                else:
+                    for c in range(sb):
+                        j = j0 + c
+                        if lo <= j < hi:
+                            code = src[j - s]
+                            o[c] = mr if code == CODE_MAX else np.float32(code * scale)
+                        else:
+                            o[c] = mr
 
 
 @njit(cache=True)
 def _gather_blocks(
-    codes, heads, scale, idx, beam_step_rad, max_range, st, sb, rows, out
+    codes, heads, scale, idx, beam_step_rad, max_range, st, sb, out
 ):  # pragma: no cover
-    """``_blocks_of`` for every batch item, serially (``rows``: (1, n_beams) scratch)."""
+    """``_blocks_of`` for every batch item, serially."""
     mr = np.float32(max_range)
     for b in range(idx.shape[0]):
-        _blocks_of(codes, heads, scale, idx, b, beam_step_rad, mr, st, sb, rows[0], out)
+        _blocks_of(codes, heads, scale, idx, b, beam_step_rad, mr, st, sb, out)
 
 
 @njit(cache=True, parallel=True)
 def _gather_blocks_parallel(
-    codes, heads, scale, idx, beam_step_rad, max_range, st, sb, rows, out
+    codes, heads, scale, idx, beam_step_rad, max_range, st, sb, out
 ):  # pragma: no cover
-    """``_blocks_of`` for every batch item on numba's threads (``rows``: (B, n_beams)), as
+    """``_blocks_of`` for every batch item on numba's threads, as
     ``_gather_patches_parallel``."""
     mr = np.float32(max_range)
     for b in prange(idx.shape[0]):
-        _blocks_of(codes, heads, scale, idx, b, beam_step_rad, mr, st, sb, rows[b], out)
+        _blocks_of(codes, heads, scale, idx, b, beam_step_rad, mr, st, sb, out)
 
 
 class ReplayBuffer:
@@ -450,17 +473,26 @@ class ReplayBuffer:
             (t_out, n_out, kt * kb),
             (_gather_patches_parallel if self.parallel else _gather_patches),
             (kt, kb, st, sb),
+            scratch=True,
         )
 
     def _gather(
-        self, end_slot: np.ndarray, start_slot: np.ndarray, shape: tuple, kernel, args: tuple
+        self,
+        end_slot: np.ndarray,
+        start_slot: np.ndarray,
+        shape: tuple,
+        kernel,
+        args: tuple,
+        scratch: bool,
     ) -> np.ndarray:
         """Run a gather kernel (serial or parallel, ``self.parallel``) into a new float32
-        (B, *shape) array, with its (1 or B, n_beams) row scratch."""
+        (B, *shape) array; with ``scratch``, the kernel's (1 or B, n_beams) row scratch too."""
         src = self._gather_source(end_slot, start_slot)
         out = np.empty((len(src[3]), *shape), dtype=np.float32)
-        rows = np.empty((len(out) if self.parallel else 1, self.n_beams), dtype=np.float32)
-        kernel(*src, *args, rows, out)
+        if scratch:
+            rows = np.empty((len(out) if self.parallel else 1, self.n_beams), dtype=np.float32)
+            args = (*args, rows)
+        kernel(*src, *args, out)
         return out
 
     def history_blocks(
@@ -487,6 +519,7 @@ class ReplayBuffer:
             (self.n_frames // st, self.n_beams // sb, st, sb),
             (_gather_blocks_parallel if self.parallel else _gather_blocks),
             (st, sb),
+            scratch=False,
         )
 
     def stored_frames(self, slot: int) -> np.ndarray:

@@ -272,6 +272,37 @@ def test_blocks_are_the_sampled_histories_cut_into_blocks(kernel, stride, parall
         buf.transitions(k, 0.99, 1, blocks=True)
 
 
+@pytest.mark.parametrize("parallel", [False, True])
+def test_blocks_under_any_turn_are_the_calibrated_history(parallel):
+    """The blocks kernel shifts and decodes straight into the blocks, block by block, with the
+    blocks across the shifted field of view's edges beam by beam: under headings drawn anew
+    every frame (shifts of any size, up to the 144 beams of a half turn, not multiples of the
+    block width) it writes exactly the calibrated history, max-range fill included."""
+    import torch
+
+    from ssw.rl.networks import NetConfig, scan_blocks
+
+    rng = np.random.default_rng(11)
+    buf = ReplayBuffer(3000, seed=1)
+    for _ in range(10):
+        n = int(rng.integers(5, 60))
+        # no max-range beams at the ends of a frame: a fill written for a beam would show
+        frames = rng.uniform(0.1, 9.9, (1 + n, 2, NB))
+        heads = rng.uniform(-math.pi, math.pi, (1 + n, 2))
+        buf.add_reset(frames[0], heads[0], np.zeros(4))
+        for t in range(1, 1 + n):
+            buf.add_step(np.zeros(2), 0.0, False, t == n, frames[t], heads[t], np.zeros(4))
+    buf.parallel = parallel
+    k = buf._sample_slots(96)
+    plain = buf.transitions(k, 0.99, 2)
+    blk = buf.transitions(k, 0.99, 2, patches=((4, 16), (4, 8)), blocks=True)
+    net = NetConfig()
+    for key in ("scan", "next_scan"):
+        h = plain[key]
+        assert (h == buf.max_range).mean() > 0.3  # large shifts: much of it is fill
+        np.testing.assert_array_equal(blk[key], scan_blocks(torch.from_numpy(h), net).numpy())
+
+
 def test_save_load_round_trip(tmp_path):
     buf = ReplayBuffer(300, seed=2)
     _fill(buf, np.random.default_rng(5), 4)
