@@ -23,7 +23,8 @@ patches are twice the scan's bytes (8.5 MB for a batch of 128). Cut into non-ove
 block n + 1 @ W_right (two products over the same rows, one shifted by a row), and a winning
 patch for the weight gradient is 64 contiguous floats of the blocks. Measured (same process,
 the two layouts in turn, batch 128, 2 threads): sampling 2.9 ms instead of 3.8 ms and the
-whole sample + update ~10 % faster (``benchmarks/bench_train.py`` prints both).
+whole sample + update ~10 % faster (``benchmarks/bench_train.py`` prints both); the sampling
+is ~2.1-2.3 ms since the buffer writes the blocks without a scratch row.
 
 Only the weight gets a gradient from ``conv_pool`` (the caller adds the bias after the pool);
 ``conv_pool_multi`` given the biases also returns theirs. The patches are data (the replay's
