@@ -90,21 +90,27 @@ def decode_table(max_range: float) -> np.ndarray:
 
 
 @njit(cache=True)
-def _calibrated_row(codes, heads, scale, r, ref, beam_step_rad, mr, row):  # pragma: no cover
-    """row[:] = frame r of flat storage ``codes`` calibrated to heading ``ref``.
+def _shift(heading, ref, beam_step_rad, n_beams):  # pragma: no cover
+    """(s, lo, hi): the beam shift of a frame taken at ``heading`` calibrated to ``ref``, and
+    the beams [lo, hi) of the calibrated frame that read the frame (beam j reads j - s).
 
-    The shift is ``ssw.task.calibrate_history``'s: s = rint(wrap(h_r - ref) / beam_step) with
-    wrap(a) = (a + pi) % (2 pi) - pi (floored modulo, as numpy's), clipped to +-n_beams;
-    row[j] = frame[j - s], max_range where j - s falls outside the field of view. ``scale`` =
-    max_range / CODE_MAX (float64).
-    """
-    n_beams = codes.shape[1]
-    a = heads[r] - ref
+    ``ssw.task.calibrate_history``'s rule: s = rint(wrap(heading - ref) / beam_step) with
+    wrap(a) = (a + pi) % (2 pi) - pi (floored modulo, as numpy's), clipped to +-n_beams."""
+    a = heading - ref
     w = (a + np.pi) % (2.0 * np.pi) - np.pi
     s = int(np.rint(w / beam_step_rad))
     s = min(max(s, -n_beams), n_beams)
-    lo = max(s, 0)
-    hi = min(n_beams + s, n_beams)
+    return s, max(s, 0), min(n_beams + s, n_beams)
+
+
+@njit(cache=True)
+def _calibrated_row(codes, heads, scale, r, ref, beam_step_rad, mr, row):  # pragma: no cover
+    """row[:] = frame r of flat storage ``codes`` calibrated to heading ``ref``: row[j] =
+    frame[j - s] (``_shift``), max_range where j - s falls outside the field of view.
+    ``scale`` = max_range / CODE_MAX (float64).
+    """
+    n_beams = codes.shape[1]
+    s, lo, hi = _shift(heads[r], ref, beam_step_rad, n_beams)
     for j in range(lo):
         row[j] = mr
     # decode_table's numbers, computed instead of looked up (the loop vectorises; a gather
@@ -197,12 +203,7 @@ def _blocks_of(codes, heads, scale, idx, b, beam_step_rad, mr, st, sb, out):  # 
     for t in range(t_out):
         for k in range(st):
             r = idx[b, t * st + k]
-            a = heads[r] - ref
-            w = (a + np.pi) % (2.0 * np.pi) - np.pi
-            s = int(np.rint(w / beam_step_rad))
-            s = min(max(s, -n_beams), n_beams)
-            lo = max(s, 0)
-            hi = min(n_beams + s, n_beams)
+            s, lo, hi = _shift(heads[r], ref, beam_step_rad, n_beams)
             src = codes[r]
             for n in range(n_blocks):
                 o = out[b, t, n, k]
@@ -503,7 +504,7 @@ class ReplayBuffer:
         stride: tuple[int, int],
     ) -> np.ndarray:
         """``scan_blocks(history(end_slot, start_slot))`` for a conv of ``kernel`` / ``stride``
-        whose patches tile the history in blocks (``ssw.rl.networks.blocks_fit``): (B, T', NB,
+        whose patches tile the history in blocks (``blocks_fit``): (B, T', NB,
         st, sb) float32, the history's own numbers in another order, half the bytes of the
         overlapping patches (see ``ssw.rl.conv_pool``)."""
         if not blocks_fit(kernel, stride, self.n_frames, self.n_beams):
