@@ -33,7 +33,7 @@ from torch import nn
 
 from ssw.rl.networks import Actor, NetConfig
 from ssw.robot import RobotModel, jackal
-from ssw.task.action import paper_action_to_cmd
+from ssw.task.action import ACTION_MODES, action_to_cmd
 
 log = logging.getLogger(__name__)
 
@@ -83,7 +83,7 @@ def _meta(actor: Actor, fmt: str, source: str) -> str:
             "format": fmt,
             "version": META_VERSION,
             "net": dataclasses.asdict(actor.cfg),
-            "action_mode": "paper",
+            "action_mode": actor.cfg.action_mode,
             "inputs": {
                 "scan": ["B", actor.cfg.n_frames, actor.cfg.n_beams],
                 "goal": ["B", 4],
@@ -251,7 +251,8 @@ class ExportedActor:
 
 
 class ExportedPolicy:
-    """A ``Policy`` from an exported actor file: (v, omega) = the paper's mapping of its action.
+    """A ``Policy`` from an exported actor file: (v, omega) = its action mapped by the file's
+    ``action_mode`` (the paper's mapping, or "vw": the action itself).
 
     Equals ``DDPGPolicy`` on the same weights (to float32 rounding of the runtime).
     """
@@ -264,14 +265,13 @@ class ExportedPolicy:
         self.actor = ExportedActor(path, num_threads)
         self.robot = robot or jackal()
         self.name = f"exported:{Path(path).name}"
-        if self.actor.meta.get("action_mode") != "paper":
-            raise ExportError(
-                f"{path}: action mode {self.actor.meta.get('action_mode')!r} is not supported"
-            )
+        self.action_mode = self.actor.meta.get("action_mode")
+        if self.action_mode not in ACTION_MODES:
+            raise ExportError(f"{path}: action mode {self.action_mode!r} is not supported")
 
     def reset(self, scene_info: dict[str, Any]) -> None:
         self.robot = scene_info.get("robot") or self.robot
 
     def act(self, obs: dict[str, Any]) -> np.ndarray:
         a = self.actor.act(obs["scan"], obs["goal"])
-        return paper_action_to_cmd(a, self.robot)
+        return action_to_cmd(a, self.action_mode, self.robot)

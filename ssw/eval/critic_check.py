@@ -117,7 +117,6 @@ def collect(
     from ssw.eval.runner import EpisodeTask, make_env, run_episode, task_scene
     from ssw.eval.suites import episode_specs, get_suite, resize
     from ssw.policies.ddpg import DDPGPolicy
-    from ssw.task.action import paper_action_to_cmd
 
     if per_group < 1:
         raise ValueError(f"per_group must be >= 1, got {per_group}")
@@ -134,9 +133,9 @@ def collect(
             policy.reset(info)
 
         def act(self, obs: dict[str, Any]) -> np.ndarray:
-            a = policy.paper_action(obs)
+            a = policy.actor_action(obs)
             steps.append((np.asarray(obs["scan"], np.float16), np.asarray(obs["goal"]), a))
-            return paper_action_to_cmd(a, policy.robot)  # = policy.act(obs), one forward
+            return policy.to_cmd(a)  # = policy.act(obs), one forward
 
     envs: dict[str, Any] = {}
     ret, left, coll, ep = [], [], [], []

@@ -3,8 +3,9 @@
 ``DDPGPolicy.load(path)`` reads a "policy" checkpoint (assets/policies/<name>/policy.pt, or a
 run's policy_best.pt / policy_last.pt) or a run's "train" checkpoint.pt; a missing or corrupt
 file raises ``ssw.rl.checkpoint.CheckpointError`` naming it. ``act(obs)`` runs the actor on
-obs["scan"] (n_frames, n_beams) [m] and obs["goal"] (4,) and maps the paper action
-a = [a_x, a_y] to (v, omega) with ``ssw.task.action.paper_action_to_cmd``.
+obs["scan"] (n_frames, n_beams) [m] and obs["goal"] (4,) and maps its action to (v, omega) by the
+checkpoint's ``NetConfig.action_mode``: the paper's a = [a_x, a_y] with
+``ssw.task.action.paper_action_to_cmd``, or a = (v, omega) itself ("vw", ``vw_action_to_cmd``).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import torch
 from ssw.rl.checkpoint import CheckpointError, load_checkpoint
 from ssw.rl.networks import Actor, NetConfig
 from ssw.robot import RobotModel, jackal
-from ssw.task.action import paper_action_to_cmd
+from ssw.task.action import action_to_cmd
 
 
 class DDPGPolicy:
@@ -66,8 +67,9 @@ class DDPGPolicy:
             self.robot = robot
 
     @torch.no_grad()
-    def paper_action(self, obs: dict[str, Any]) -> np.ndarray:
-        """The actor's a = [a_x, a_y] in [-1.5, 1.5]^2 as a float32 (2,) array."""
+    def actor_action(self, obs: dict[str, Any]) -> np.ndarray:
+        """The actor's a as a float32 (2,) array: [a_x, a_y] in [-1.5, 1.5]^2 in the paper's
+        mode, (v, omega) in "vw" (``NetConfig.action_mode``)."""
         scan = np.asarray(obs["scan"], dtype=np.float32)
         goal = np.asarray(obs["goal"], dtype=np.float32)
         cfg = self.net_cfg
@@ -79,6 +81,12 @@ class DDPGPolicy:
         a = self.actor(torch.from_numpy(scan)[None], torch.from_numpy(goal)[None])[0]
         return a.numpy()
 
+    paper_action = actor_action  # the name from before the "vw" mode
+
+    def to_cmd(self, action: np.ndarray) -> np.ndarray:
+        """(v [m/s], omega [rad/s]) of the actor's action under the checkpoint's mode."""
+        return action_to_cmd(action, self.net_cfg.action_mode, self.robot)
+
     def act(self, obs: dict[str, Any]) -> np.ndarray:
-        """(v [m/s], omega [rad/s]) via the paper's mapping of the actor's action."""
-        return paper_action_to_cmd(self.paper_action(obs), self.robot)
+        """(v [m/s], omega [rad/s]): the actor's action mapped by the checkpoint's mode."""
+        return self.to_cmd(self.actor_action(obs))

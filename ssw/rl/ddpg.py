@@ -166,7 +166,7 @@ class DDPG:
             f_actor_next, f_critic_next = shared_scan_features(
                 [self.actor_target.trunk, self.critic_target.trunk], next_patches
             )
-            a_next = self.net_cfg.action_limit * torch.tanh(
+            a_next = self.actor_target.squash(
                 self.actor_target.preact_gf(f_actor_next, next_goal_f)
             )
             q_next = self.critic_target.head_gf(f_critic_next, next_goal_f, a_next)
@@ -187,7 +187,7 @@ class DDPG:
         for p in self._critic_head_params:
             p.requires_grad_(False)
         pre = self.actor.preact_gf(f_actor, goal_f)
-        pi = self.net_cfg.action_limit * torch.tanh(pre)
+        pi = self.actor.squash(pre)
         if cfg.reuse_critic_features:
             q_pi = self.critic.head_gf(feats.detach(), goal_f, pi)
         else:

@@ -31,6 +31,17 @@ fine-tune starts from exactly the old function.
 
 The actor outputs a = [a_x, a_y] = action_limit * tanh(.) (the paper's box [-1.5, 1.5]^2). The
 critic Q(o, a) has its own trunk (classic DDPG: actor and critic share nothing).
+
+Action mode (``NetConfig.action_mode``): "paper" (the default) is the box above, mapped to the
+robot by v = |a|, omega = atan2(a_y, a_x) (``ssw.task.action``). "vw" is a departure from the
+paper, off by default: the actor outputs the command itself, a = (v [m/s], omega [rad/s]) in
+[0, v_max] x [-w_max, w_max] = mid + half * tanh(u) (forward only, as the paper's robot). Why: in
+the paper's mapping full speed needs both outputs at a corner of the box (|a| >= 2 with
+omega >= 0.72 rad/s) and a stop or a turn on the spot needs a ~= 0, a point inside it; the shipped
+ego learned "full speed, steer, never brake" with both tanh's saturated (sessions 4-6), and the
+clairvoyant planner itself loses 6 points on mapless-large in that mapping (92 % vs 98 %,
+eval/reports/oracle). In "vw", braking, full speed straight ahead and a turn on the spot are each
+one output at a bound. The critic reads the action as (a - mid) / half in [-1, 1]^2 either way.
 """
 
 from __future__ import annotations
@@ -44,6 +55,8 @@ from torch import nn
 
 from ssw.rl import conv_pool
 from ssw.rl.buffer import blocks_fit
+
+NET_ACTION_MODES = ("paper", "vw")
 
 
 @dataclass(frozen=True)
@@ -75,7 +88,11 @@ class NetConfig:
     w_max: float = 4.0
     """Turn-rate normalisation [rad/s] (the Jackal's limit)."""
     action_limit: float = 1.5
-    """Actor output bound: a in [-action_limit, action_limit]^2 (the paper's 1.5)."""
+    """Actor output bound in the "paper" mode: a in [-action_limit, action_limit]^2 (the
+    paper's 1.5)."""
+    action_mode: str = "paper"
+    """"paper": a = [a_x, a_y] in the box above; "vw": a = (v, omega) in [0, v_max] x
+    [-w_max, w_max] (module doc; a departure from the paper)."""
     near_sectors: int = 0
     """Sectors of the near-range inputs (module doc; 0: none, the paper's network)."""
     near_lag_frames: int = 10
@@ -85,6 +102,11 @@ class NetConfig:
     """Range [m] beyond which the near-range inputs saturate."""
 
     def __post_init__(self) -> None:
+        if self.action_mode not in NET_ACTION_MODES:
+            raise ValueError(
+                f"NetConfig.action_mode {self.action_mode!r} is unknown; valid: "
+                f"{', '.join(NET_ACTION_MODES)}"
+            )
         kt, kb = self.conv_kernel
         st, sb = self.conv_stride
         if not (1 <= kt <= self.n_frames and 1 <= kb <= self.n_beams and st >= 1 and sb >= 1):
@@ -122,6 +144,20 @@ class NetConfig:
             )
         for row in (self.n_frames - 1, self.n_frames - 1 - self.near_lag_frames):
             _patch_row(row, self)  # raises when no patch holds the row
+
+    def action_box(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """(low, high) of the actor's action, per axis."""
+        if self.action_mode == "vw":
+            return (0.0, -self.w_max), (self.v_max, self.w_max)
+        lim = self.action_limit
+        return (-lim, -lim), (lim, lim)
+
+    def action_mid_half(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """(mid, half-width) of the action box per axis: a = mid + half * tanh(u)."""
+        lo, hi = self.action_box()
+        mid = tuple(0.5 * (h + l) for l, h in zip(lo, hi, strict=True))
+        half = tuple(0.5 * (h - l) for l, h in zip(lo, hi, strict=True))
+        return mid, half  # type: ignore[return-value]
 
     def near_features(self) -> int:
         """Number of near-range inputs (2 per sector)."""
@@ -348,9 +384,36 @@ def _init_last(layer: nn.Linear, scale: float = 3e-3) -> None:
     nn.init.uniform_(layer.bias, -scale, scale)
 
 
+class _ActionScale:
+    """a = squash(u) = mid + half * tanh(u) and its inverse normalisation (a - mid) / half.
+
+    The "paper" mode keeps the scalar expressions a = action_limit * tanh(u) and
+    a * (1 / action_limit), so its numbers are those of every checkpoint trained before the
+    mode existed."""
+
+    def __init__(self, cfg: NetConfig) -> None:
+        self.paper = cfg.action_mode == "paper"
+        self.limit = cfg.action_limit
+        mid, half = cfg.action_mid_half()
+        self.mid = torch.tensor(mid, dtype=torch.float32)
+        self.half = torch.tensor(half, dtype=torch.float32)
+        self.inv_half = 1.0 / self.half
+
+    def squash(self, u: torch.Tensor) -> torch.Tensor:
+        if self.paper:
+            return self.limit * torch.tanh(u)
+        return torch.addcmul(self.mid, self.half, torch.tanh(u))
+
+    def normalise(self, a: torch.Tensor) -> torch.Tensor:
+        if self.paper:
+            return a * (1.0 / self.limit)
+        return (a - self.mid) * self.inv_half
+
+
 class Actor(nn.Module):
-    """pi(o) = action_limit * tanh(MLP([scan features(o_m), goal features])); the scan features
-    are the trunk's, then the near-range inputs if ``near_sectors`` (``scan_features``)."""
+    """pi(o) = mid + half * tanh(MLP([scan features(o_m), goal features])) (the paper's box:
+    action_limit * tanh(.)); the scan features are the trunk's, then the near-range inputs if
+    ``near_sectors`` (``scan_features``)."""
 
     def __init__(self, cfg: NetConfig) -> None:
         super().__init__()
@@ -358,17 +421,22 @@ class Actor(nn.Module):
         self.trunk = ScanTrunk(cfg)
         self.fc = nn.Linear(cfg.features_dim() + GOAL_FEATURES, cfg.hidden_dim)
         self.out = nn.Linear(cfg.hidden_dim, 2)
+        self._scale = _ActionScale(cfg)
         _init_last(self.out)
+
+    def squash(self, u: torch.Tensor) -> torch.Tensor:
+        """a (B, 2) from the pre-tanh outputs u: mid + half * tanh(u) per axis."""
+        return self._scale.squash(u)
 
     def forward(self, scan_m: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         """a (B, 2) for scan (B, n_frames, n_beams) [m] and goal (B, 4)."""
         return self.from_patches(scan_patches(scan_m, self.cfg), goal)
 
     def from_patches(self, patches: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-        return self.cfg.action_limit * torch.tanh(self.preact_from_patches(patches, goal))
+        return self.squash(self.preact_from_patches(patches, goal))
 
     def preact_from_patches(self, patches: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
-        """The pre-tanh outputs u (B, 2): a = action_limit * tanh(u)."""
+        """The pre-tanh outputs u (B, 2): a = squash(u)."""
         return self.preact_gf(scan_features(self.trunk, patches), goal_features(goal, self.cfg))
 
     def preact_gf(self, feats: torch.Tensor, goal_feats: torch.Tensor) -> torch.Tensor:
@@ -377,8 +445,8 @@ class Actor(nn.Module):
 
 
 class Critic(nn.Module):
-    """Q(o, a) = MLP([scan features(o_m), goal features, a / action_limit]) (scan features as
-    in ``Actor``).
+    """Q(o, a) = MLP([scan features(o_m), goal features, (a - mid) / half]) (scan features as
+    in ``Actor``; the paper's box: a / action_limit).
 
     ``features(patches)`` and ``head(features, goal, action)`` are exposed separately so the
     DDPG update can reuse the trunk features of o for the actor loss (see ``ssw.rl.ddpg``).
@@ -390,6 +458,7 @@ class Critic(nn.Module):
         self.trunk = ScanTrunk(cfg)
         self.fc = nn.Linear(cfg.features_dim() + GOAL_FEATURES + 2, cfg.hidden_dim)
         self.out = nn.Linear(cfg.hidden_dim, 1)
+        self._scale = _ActionScale(cfg)
         _init_last(self.out)
 
     def features(self, patches: torch.Tensor) -> torch.Tensor:
@@ -403,7 +472,7 @@ class Critic(nn.Module):
         self, feats: torch.Tensor, goal_feats: torch.Tensor, action: torch.Tensor
     ) -> torch.Tensor:
         """Q (B,) from the scan features, the goal's features (``goal_features``) and a."""
-        h = torch.cat((feats, goal_feats, action * (1.0 / self.cfg.action_limit)), dim=-1)
+        h = torch.cat((feats, goal_feats, self._scale.normalise(action)), dim=-1)
         return self.out(F.relu(self.fc(h))).squeeze(-1)
 
     def forward(

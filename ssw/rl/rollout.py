@@ -20,6 +20,7 @@ from ssw.seeding import split_seed
 from ssw.task.observation import pool_scan
 
 ACTION_LIMIT = 1.5
+VW_MAX_V = 2.0  # [m/s] the "vw" actor's speed bound (NetConfig.v_max, the Jackal's limit)
 
 
 @dataclass(frozen=True)
@@ -54,19 +55,39 @@ def step_frames(env: Any, geom: ScanGeometry) -> tuple[np.ndarray, np.ndarray]:
     return pooled, headings
 
 
-def goal_seeking_action(goal: np.ndarray, rng: np.random.Generator, noise: float) -> np.ndarray:
-    """Warm-up controller in the paper's action space: turn toward the goal bearing, slow down
-    when facing away; plus Gaussian noise. In that space the action's angle is omega [rad/s]
-    and its norm is v [m/s]."""
+def goal_seeking_action(
+    goal: np.ndarray, rng: np.random.Generator, noise: float, mode: str = "paper"
+) -> np.ndarray:
+    """Warm-up controller: turn toward the goal bearing, slow down when facing away; plus
+    Gaussian noise. In the paper's action space (``mode`` "paper") the action's angle is
+    omega [rad/s] and its norm is v [m/s]; in "vw" (``NetConfig.action_mode``) the same
+    paper action is returned as the (v, omega) it maps to, so both modes drive alike."""
     bearing = float(goal[1])
     omega = float(np.clip(2.0 * bearing, -math.pi, math.pi))
     v = 0.3 + 1.0 * max(0.0, math.cos(bearing))
     a = v * np.array([math.cos(omega), math.sin(omega)]) + noise * rng.standard_normal(2)
-    return np.clip(a, -ACTION_LIMIT, ACTION_LIMIT)
+    a = np.clip(a, -ACTION_LIMIT, ACTION_LIMIT)
+    if mode == "paper":
+        return a
+    return np.array((min(math.hypot(a[0], a[1]), VW_MAX_V), math.atan2(a[1], a[0])))
 
 
-def random_action(rng: np.random.Generator) -> np.ndarray:
-    return rng.uniform(-ACTION_LIMIT, ACTION_LIMIT, 2)
+def noise_scale(box: tuple[tuple[float, float], tuple[float, float]]) -> np.ndarray:
+    """Per-axis factor on the exploration noise for an action box (low, high): the noise's
+    sigma is in the paper box's units (half-width ``ACTION_LIMIT``), so another box ("vw":
+    half-widths 1 m/s and 4 rad/s) scales it by its half-width / 1.5, the same exploration
+    relative to the box. 1 on each axis for the paper's box."""
+    lo, hi = np.asarray(box[0], dtype=np.float64), np.asarray(box[1], dtype=np.float64)
+    return 0.5 * (hi - lo) / ACTION_LIMIT
+
+
+def random_action(
+    rng: np.random.Generator, box: tuple[tuple[float, float], tuple[float, float]] | None = None
+) -> np.ndarray:
+    """Uniform in the action box (low, high) per axis; the paper's box by default."""
+    if box is None:
+        return rng.uniform(-ACTION_LIMIT, ACTION_LIMIT, 2)
+    return rng.uniform(box[0], box[1])
 
 
 @dataclass

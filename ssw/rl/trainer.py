@@ -45,10 +45,10 @@ from ssw.rl.ddpg import DDPG, Batch
 from ssw.rl.networks import expand_near_weights, uses_blocks
 from ssw.rl.noise import ExplorationNoise
 from ssw.rl.rollout import (
-    ACTION_LIMIT,
     EpisodeStats,
     evaluate_policy,
     goal_seeking_action,
+    noise_scale,
     random_action,
     scan_geometry,
     step_frames,
@@ -75,6 +75,7 @@ def make_env(cfg: TrainConfig, split: str, env_id: str | None = None) -> Any:
         "split": split,
         "n_beams": cfg.net.n_beams,
         "n_frames": cfg.net.n_frames,
+        "action_mode": cfg.net.action_mode,
     }
     eid = env_id or cfg.env.id
     if cfg.env.generator_cfg and eid == cfg.env.id:
@@ -105,6 +106,14 @@ def load_init_weights(agent: DDPG, path: str) -> None:
         actor, critic = data["ddpg"]["actor"], data["ddpg"]["critic"]
         init_net = data.get("config", {}).get("net", {})
     net = agent.net_cfg
+    init_mode = init_net.get("action_mode", "paper")
+    if init_mode != net.action_mode:
+        # Same shapes, another function: the actor's outputs and the critic's action input
+        # would mean other commands.
+        raise CheckpointError(
+            f"checkpoint {path}: its action_mode {init_mode!r} is not this run's "
+            f"net.action_mode {net.action_mode!r}"
+        )
     if net.near_sectors and not init_net.get("near_sectors", 0):
         # A checkpoint of the paper's network into one with near-range inputs: zero columns
         # for the new inputs, so the run starts from exactly the checkpoint's policy and Q.
@@ -189,6 +198,10 @@ def train(
         seed=cfg.seed + 1,
     )
     noise = ExplorationNoise(cfg.noise, 2, seed=cfg.seed + 2)
+    # The action box per axis, and the noise's factor per axis (1 for the paper's box).
+    paper_box = cfg.net.action_mode == "paper"
+    a_lo, a_hi = (np.array(x) for x in cfg.net.action_box())
+    sigma_scale = 1.0 if paper_box else noise_scale(cfg.net.action_box())
     rng = np.random.default_rng(cfg.seed + 3)  # warm-up actions
     c = Counters(next_eval=cfg.eval.every_steps, next_ckpt=cfg.checkpoint_every)
     hist: dict[str, Any] = {"train_curve": [], "eval": []}
@@ -350,12 +363,12 @@ def train(
             # -------------------------------------------------------- act
             if c.step < cfg.warmup_steps and cfg.warmup_policy != "actor":
                 if ep_goal_seeking:
-                    action = goal_seeking_action(obs["goal"], rng, noise=0.3)
+                    action = goal_seeking_action(obs["goal"], rng, 0.3, cfg.net.action_mode)
                 else:
-                    action = random_action(rng)
+                    action = random_action(rng, None if paper_box else (a_lo, a_hi))
             else:
-                a = agent.act(obs["scan"], obs["goal"]) + noise.sample(c.step)
-                action = np.clip(a, -ACTION_LIMIT, ACTION_LIMIT)
+                a = agent.act(obs["scan"], obs["goal"]) + sigma_scale * noise.sample(c.step)
+                action = np.clip(a, a_lo, a_hi)
             action = action.astype(np.float32)
             # -------------------------------------------------------- step + store
             obs, reward, terminated, truncated, info = env.step(action)
