@@ -17,6 +17,8 @@ from ssw.policies.base import Policy
 _REGISTRY: dict[str, tuple[str, str, str | None]] = {
     "ego": ("ssw.policies.ddpg", "DDPGPolicy", "ego"),
     "social": ("ssw.policies.ddpg", "DDPGPolicy", "social"),
+    # A departure from the paper: the actor outputs (v, omega) (NetConfig.action_mode "vw").
+    "ego-vw": ("ssw.policies.ddpg", "DDPGPolicy", "ego_vw"),
     "greedy": ("ssw.policies.greedy", "GreedyPolicy", None),
     "dwa": ("ssw.policies.dwa", "DWAPolicy", None),
     "cadrl": ("ssw.policies.cadrl", "CADRLPolicy", "cadrl"),

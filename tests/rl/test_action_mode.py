@@ -200,3 +200,17 @@ def test_trainer_drives_the_vw_env_within_the_box(tmp_path, monkeypatch):
             tmp_path / "vw_init",
             progress=False,
         )
+
+
+def test_shipped_vw_policy_loads_by_name_and_drives_within_its_box():
+    from ssw.policies import make_policy
+
+    pol = make_policy("ego-vw")
+    assert pol.name == "ego-vw" and pol.net_cfg.action_mode == "vw"
+    scan, goal = _obs(8, cfg=pol.net_cfg)
+    cmds = np.array(
+        [pol.act({"scan": s.numpy(), "goal": g.numpy()}) for s, g in zip(scan, goal, strict=True)]
+    )
+    assert (cmds[:, 0] >= 0.0).all() and (cmds[:, 0] <= 2.0).all()
+    assert (np.abs(cmds[:, 1]) <= 4.0).all()
+    assert np.ptp(cmds, axis=0).min() > 0.0  # the commands depend on the observation
