@@ -11,6 +11,9 @@ per-step quantities read from ``record.states[1:]`` (the state after each comman
 - **social score** = (1 - m/N)·100, m = steps with at least one social violation
   (``record.social_violations`` as the env counted it; recomputed from the states with
   ``ssw.task.reward.social_violations`` when the record has none).
+- **straight-line time** [s]: the lower bound on the arriving time, (|goal - start| - goal
+  tolerance) / max speed (the Jackal's 2.0 m/s unless given): driving straight at full speed from
+  the start. Reported over the same successes as the arriving time, next to it.
 - **path length** [m]: sum of the robot's planar displacements between consecutive states.
 - **minimum pedestrian clearance** [m]: the smallest surface-to-surface distance between the
   robot's footprint circle (r_i) and any active pedestrian's bounding circle over all states
@@ -43,6 +46,8 @@ from ssw.types import EpisodeRecord, Outcome
 FREEZE_SPEED_MPS = 0.05
 #: Proximity zones around the robot's surface [m] (intimate, personal).
 PROXIMITY_ZONES_M = (0.45, 1.2)
+#: Max speed of the straight-line time [m/s] (the Jackal's, ssw.robot.jackal().max_v).
+MAX_SPEED_MPS = 2.0
 #: Two-sided 95 % normal quantile.
 Z95 = 1.959963984540054
 #: Bootstrap resamples for the interval of a mean.
@@ -67,6 +72,7 @@ class EpisodeMetrics:
     still_steps: int  # steps with |v| < FREEZE_SPEED_MPS
     intrusion_045_steps: int  # steps with a pedestrian within 0.45 m of the robot's surface
     intrusion_120_steps: int  # ... within 1.2 m
+    straight_time_s: float = math.nan  # the straight-line time at max speed [s]; NaN: unknown
 
     @property
     def success(self) -> bool:
@@ -116,13 +122,14 @@ class EpisodeMetrics:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["min_ped_clearance_m"] = _json_float(self.min_ped_clearance_m)
+        d["straight_time_s"] = _json_float(self.straight_time_s)
         return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> EpisodeMetrics:
         names = {f.name for f in fields(cls)}
         unknown = sorted(set(d) - names)
-        missing = sorted(names - set(d))
+        missing = sorted(names - set(d) - {"straight_time_s"})
         if unknown or missing:
             raise ValueError(
                 f"episode metrics: unknown keys {unknown}, missing keys {missing}"
@@ -130,6 +137,10 @@ class EpisodeMetrics:
                 else f"episode metrics: missing keys {missing}"
             )
         kw = dict(d)
+        kw.setdefault("straight_time_s", None)  # records written before the field existed
+        for k in ("straight_time_s",):
+            if kw[k] is None:
+                kw[k] = math.nan
         if kw["min_ped_clearance_m"] is None:
             kw["min_ped_clearance_m"] = math.nan
         return cls(**kw)
@@ -158,6 +169,7 @@ def episode_metrics(
     reward_cfg: RewardConfig | None = None,
     freeze_speed_mps: float = FREEZE_SPEED_MPS,
     zones_m: tuple[float, float] = PROXIMITY_ZONES_M,
+    max_speed_mps: float = MAX_SPEED_MPS,
 ) -> EpisodeMetrics:
     """The metrics of one episode (module docstring gives every definition)."""
     reward_cfg = reward_cfg if reward_cfg is not None else RewardConfig()
@@ -191,6 +203,9 @@ def episode_metrics(
         still += abs(float(s.velocity[0])) < freeze_speed_mps
     if math.isinf(min_clear):
         min_clear = math.nan  # no pedestrian was ever present
+    sc = record.scene
+    gap = math.hypot(sc.robot.goal[0] - sc.robot.start[0], sc.robot.goal[1] - sc.robot.start[1])
+    straight = max(0.0, gap - sc.goal_tolerance_m) / max_speed_mps
     return EpisodeMetrics(
         outcome=record.outcome.value,
         steps=n,
@@ -203,6 +218,7 @@ def episode_metrics(
         still_steps=int(still),
         intrusion_045_steps=int(in_a),
         intrusion_120_steps=int(in_b),
+        straight_time_s=straight,
     )
 
 
@@ -286,6 +302,7 @@ SUMMARY_METRICS: dict[str, tuple[str, str]] = {
     "collision_rate": ("rate", "collision rate"),
     "timeout_rate": ("rate", "timeout rate"),
     "arriving_time_s": ("mean", "arriving time over successes [s]"),
+    "straight_time_s": ("mean", "straight-line time at max speed over the same successes [s]"),
     "ego_score": ("mean", "ego score (0-100)"),
     "social_score": ("mean", "social score (0-100)"),
     "path_length_m": ("mean", "path length over successes [m]"),
@@ -304,6 +321,7 @@ def summarize(episodes: Sequence[EpisodeMetrics], seed: int = 0) -> dict[str, Es
         "collision_rate": rate(e.collision for e in episodes),
         "timeout_rate": rate(e.timeout for e in episodes),
         "arriving_time_s": mean((e.arriving_time_s for e in ok), seed),
+        "straight_time_s": mean((e.straight_time_s for e in ok), seed),
         "ego_score": mean((e.ego_score for e in episodes), seed),
         "social_score": mean((e.social_score for e in episodes), seed),
         "path_length_m": mean((e.path_length_m for e in ok), seed),

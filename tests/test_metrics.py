@@ -235,3 +235,24 @@ def test_summarize_averages_times_over_successes_only():
     assert s["ego_score"].value == pytest.approx((100 + 90 + 100) / 3)
     assert s["path_length_m"].value == pytest.approx(2.5)  # 2.0 m and 3.0 m
     assert summarize([bad, ok2, ok]) == s  # order does not matter
+
+
+def test_straight_line_time_is_reported_next_to_the_arriving_time():
+    # start (0, 0), goal (5, 0), tolerance 0.3 m: 4.7 m at 2.0 m/s = 2.35 s (the hand-made
+    # records do not reach the goal; the bound reads the scene only); a success and a collision
+    ok = episode_metrics(record(straight_states(20), Outcome.REACHED))
+    assert ok.straight_time_s == pytest.approx(2.35, abs=1e-12)
+    assert episode_metrics(
+        record(straight_states(20), Outcome.REACHED), max_speed_mps=1.0
+    ).straight_time_s == pytest.approx(4.7, abs=1e-12)
+    bad = episode_metrics(
+        record(straight_states(10, collision=[False] * 9 + [True]), Outcome.COLLISION)
+    )
+    s = summarize([ok, bad])
+    assert s["straight_time_s"].value == pytest.approx(2.35) and s["straight_time_s"].n == 1
+    assert s["arriving_time_s"].n == 1  # the same successes
+    # round trip, and records written before the field existed read as NaN
+    assert EpisodeMetrics.from_dict(ok.to_dict()) == ok
+    old = ok.to_dict()
+    del old["straight_time_s"]
+    assert math.isnan(EpisodeMetrics.from_dict(old).straight_time_s)

@@ -211,5 +211,6 @@ def _print_overview(rows) -> None:
             f"  {r.suite:<14} {r.method:<10} {r.backend:<6} {pert}n={r.n_episodes:<4} "
             f"success {format_cell('success_rate', e['success_rate']):<16} "
             f"time {format_cell('arriving_time_s', e['arriving_time_s']):<24} "
+            f"(straight {e['straight_time_s'].value:3.1f} s) "
             f"ego {e['ego_score'].value:5.1f}  social {e['social_score'].value:5.1f}"
         )
