@@ -137,10 +137,8 @@ class EpisodeMetrics:
                 else f"episode metrics: missing keys {missing}"
             )
         kw = dict(d)
-        kw.setdefault("straight_time_s", None)  # records written before the field existed
-        for k in ("straight_time_s",):
-            if kw[k] is None:
-                kw[k] = math.nan
+        if kw.get("straight_time_s") is None:  # NaN in JSON, or a record from before the field
+            kw["straight_time_s"] = math.nan
         if kw["min_ped_clearance_m"] is None:
             kw["min_ped_clearance_m"] = math.nan
         return cls(**kw)

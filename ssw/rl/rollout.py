@@ -16,11 +16,12 @@ from typing import Any
 
 import numpy as np
 
+from ssw.robot import jackal
 from ssw.seeding import split_seed
+from ssw.task.action import paper_action_to_cmd
 from ssw.task.observation import pool_scan
 
 ACTION_LIMIT = 1.5
-VW_MAX_V = 2.0  # [m/s] the "vw" actor's speed bound (NetConfig.v_max, the Jackal's limit)
 
 
 @dataclass(frozen=True)
@@ -67,9 +68,7 @@ def goal_seeking_action(
     v = 0.3 + 1.0 * max(0.0, math.cos(bearing))
     a = v * np.array([math.cos(omega), math.sin(omega)]) + noise * rng.standard_normal(2)
     a = np.clip(a, -ACTION_LIMIT, ACTION_LIMIT)
-    if mode == "paper":
-        return a
-    return np.array((min(math.hypot(a[0], a[1]), VW_MAX_V), math.atan2(a[1], a[0])))
+    return a if mode == "paper" else paper_action_to_cmd(a, jackal())
 
 
 def noise_scale(box: tuple[tuple[float, float], tuple[float, float]]) -> np.ndarray:

@@ -198,10 +198,10 @@ def train(
         seed=cfg.seed + 1,
     )
     noise = ExplorationNoise(cfg.noise, 2, seed=cfg.seed + 2)
-    # The action box per axis, and the noise's factor per axis (1 for the paper's box).
-    paper_box = cfg.net.action_mode == "paper"
-    a_lo, a_hi = (np.array(x) for x in cfg.net.action_box())
-    sigma_scale = 1.0 if paper_box else noise_scale(cfg.net.action_box())
+    # The action box per axis, and the noise's factor per axis (exactly 1 for the paper's box).
+    box = cfg.net.action_box()
+    a_lo, a_hi = np.array(box[0]), np.array(box[1])
+    sigma_scale = noise_scale(box)
     rng = np.random.default_rng(cfg.seed + 3)  # warm-up actions
     c = Counters(next_eval=cfg.eval.every_steps, next_ckpt=cfg.checkpoint_every)
     hist: dict[str, Any] = {"train_curve": [], "eval": []}
@@ -365,7 +365,7 @@ def train(
                 if ep_goal_seeking:
                     action = goal_seeking_action(obs["goal"], rng, 0.3, cfg.net.action_mode)
                 else:
-                    action = random_action(rng, None if paper_box else (a_lo, a_hi))
+                    action = random_action(rng, box)
             else:
                 a = agent.act(obs["scan"], obs["goal"]) + sigma_scale * noise.sample(c.step)
                 action = np.clip(a, a_lo, a_hi)
