@@ -11,7 +11,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, Literal
 
 import tomllib
@@ -37,8 +37,23 @@ class EnvConfig:
     ("train_dr", "real", ...) or "key=value,..." text with "key=lo:hi" ranges drawn per
     episode; empty: none. Only the training env is perturbed: the periodic evaluation stays on
     the unperturbed validation envs, so runs with and without it compare on the same scale."""
+    reward_cfg: dict[str, Any] = field(default_factory=dict)
+    """Fields of the reward constants (``ssw.task.reward.RewardConfig``) that differ from the
+    paper's, e.g. {social_scale = 1.0}: the training env only, like ``perturb``; the periodic
+    evaluation (and ``ssw eval``) count violations with the paper's constants."""
 
     def __post_init__(self) -> None:
+        if self.reward_cfg:
+            from ssw.task.reward import RewardConfig
+
+            try:
+                RewardConfig(**self.reward_cfg)
+            except TypeError:
+                known = sorted(f.name for f in fields(RewardConfig))
+                bad = sorted(set(self.reward_cfg) - set(known))
+                raise ValueError(f"env.reward_cfg: unknown key(s) {bad}; known: {known}") from None
+            except ValueError as e:
+                raise ValueError(f"env.reward_cfg: {e}") from None
         if self.perturb:
             from ssw.envs.perturb import parse_perturb
 

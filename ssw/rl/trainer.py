@@ -82,6 +82,10 @@ def make_env(cfg: TrainConfig, split: str, env_id: str | None = None) -> Any:
         kwargs["generator_cfg"] = dict(cfg.env.generator_cfg)
     if cfg.env.perturb and split == "train":  # domain randomisation: the training env only
         kwargs["perturb"] = cfg.env.perturb
+    if cfg.env.reward_cfg and split == "train":  # reward shaping: the training env only
+        from ssw.task.reward import RewardConfig
+
+        kwargs["reward_cfg"] = RewardConfig(**cfg.env.reward_cfg)
     return gym.make(eid, **kwargs)
 
 

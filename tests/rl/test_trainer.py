@@ -196,6 +196,34 @@ def test_domain_randomisation_reaches_the_training_env_only(tmp_path):
         load_train_config(None, [*TINY, 'env.perturb="nosuch"'])
 
 
+def test_reward_constants_reach_the_training_env_only():
+    from ssw.rl.trainer import make_env
+
+    base = [*TINY, 'env.id="ssw/Crowd-v0"', 'env.reward="social"', "env.generator_cfg={}"]
+    cfg = load_train_config(None, [*base, "env.reward_cfg={social_scale=1.0}"])
+    assert make_env(cfg, "train").unwrapped.reward_cfg.social_scale == 1.0
+    assert make_env(cfg, "val").unwrapped.reward_cfg.social_scale == 0.1  # the paper's
+    # same scene, same actions: R_s is 10x the paper's on every step with a violation
+    r_s = []
+    for cfg_i in (load_train_config(None, base), cfg):
+        env = make_env(cfg_i, "train")
+        env.reset(seed=0)
+        steps = []
+        for _ in range(80):
+            _, _, term, trunc, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+            steps.append(info["r_social"])
+            if term or trunc:
+                break
+        r_s.append(np.array(steps))
+    hit = r_s[0] != 0.0
+    assert hit.sum() >= 5 and len(r_s[0]) == len(r_s[1])
+    np.testing.assert_allclose(r_s[1][hit], 10.0 * r_s[0][hit], rtol=1e-9)
+    with pytest.raises(ConfigError, match=r"env.reward_cfg: unknown key\(s\) \['socal_scale'\]"):
+        load_train_config(None, ["env.reward_cfg={socal_scale=1.0}"])
+    with pytest.raises(ConfigError, match="RewardConfig.ego_margin_m must be > 0"):
+        load_train_config(None, ["env.reward_cfg={ego_margin_m=0.0}"])
+
+
 def test_resume_may_change_the_thread_count_only(tmp_path):
     cfg = load_train_config(None, TINY)
     train(cfg, tmp_path / "r", progress=False, stop_at=170)
