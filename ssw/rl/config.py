@@ -21,6 +21,9 @@ from ssw.rl.ddpg import DDPGConfig
 from ssw.rl.networks import NetConfig
 from ssw.rl.noise import NoiseConfig
 
+#: The robot fields ``EnvConfig.robot_cfg`` may change (the others shape the observation).
+ROBOT_CFG_KEYS = ("max_acc_v", "max_acc_w")
+
 
 @dataclass(frozen=True)
 class EnvConfig:
@@ -42,7 +45,20 @@ class EnvConfig:
     paper's, e.g. {social_scale = 1.0}: the training env only, like ``perturb``; the periodic
     evaluation (and ``ssw eval``) count violations with the paper's constants."""
 
+    robot_cfg: dict[str, float] = field(default_factory=dict)
+    """Controller limits of the training env's Jackal that differ from its defaults
+    (``ssw.robot.RobotModel``: only ``max_acc_v`` [m/s^2] and ``max_acc_w`` [rad/s^2]), e.g.
+    {max_acc_v = 4.9, max_acc_w = 10.0}, what the PyBullet Jackal achieves on mu = 0.5 tyres
+    where the 2D default is the ROS controller's 20 / 25. The training env only."""
+
     def __post_init__(self) -> None:
+        for key, val in self.robot_cfg.items():
+            if key not in ROBOT_CFG_KEYS:
+                raise ValueError(
+                    f"env.robot_cfg: unknown key {key!r}; known: {list(ROBOT_CFG_KEYS)}"
+                )
+            if isinstance(val, bool) or not isinstance(val, int | float) or not val > 0:
+                raise ValueError(f"env.robot_cfg.{key} must be a number > 0, got {val!r}")
         if self.reward_cfg:
             from ssw.task.reward import RewardConfig
 

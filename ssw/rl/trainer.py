@@ -86,6 +86,11 @@ def make_env(cfg: TrainConfig, split: str, env_id: str | None = None) -> Any:
         from ssw.task.reward import RewardConfig
 
         kwargs["reward_cfg"] = RewardConfig(**cfg.env.reward_cfg)
+    if cfg.env.robot_cfg and split == "train":
+        from ssw.robot import jackal
+
+        limits = {k: float(v) for k, v in cfg.env.robot_cfg.items()}
+        kwargs["robot"] = dataclasses.replace(jackal(), **limits)
     return gym.make(eid, **kwargs)
 
 

@@ -224,6 +224,30 @@ def test_reward_constants_reach_the_training_env_only():
         load_train_config(None, ["env.reward_cfg={ego_margin_m=0.0}"])
 
 
+def test_robot_acceleration_limits_reach_the_training_env_only():
+    from ssw.rl.trainer import make_env
+
+    base = [*TINY, 'env.id="ssw/Mapless-v0"', "env.generator_cfg={}", 'net.action_mode="vw"']
+    limited = [*base, "env.robot_cfg={max_acc_v=4.9, max_acc_w=10.0}"]
+    got = []
+    for over in (base, limited):
+        env = make_env(load_train_config(None, over), "train")
+        env.reset(seed=0)
+        got.append([])
+        for _ in range(2):  # full speed and turn rate asked from rest
+            env.step(np.array([2.0, 4.0], dtype=np.float32))
+            got[-1].append(env.unwrapped.world.state().velocity.tolist())
+    # (v, omega) grow by max_acc * dt (0.05 s) per step: 20 / 25 by default, 4.9 / 10 here
+    np.testing.assert_allclose(got[0], [[1.0, 1.25], [2.0, 2.5]], atol=1e-9)
+    np.testing.assert_allclose(got[1], [[0.245, 0.5], [0.49, 1.0]], atol=1e-9)
+    val = make_env(load_train_config(None, limited), "val").unwrapped.robot
+    assert (val.max_acc_v, val.max_acc_w) == (20.0, 25.0)  # evaluation keeps the defaults
+    with pytest.raises(ConfigError, match="env.robot_cfg: unknown key 'max_v'"):
+        load_train_config(None, ["env.robot_cfg={max_v=3.0}"])
+    with pytest.raises(ConfigError, match=r"env.robot_cfg.max_acc_w must be a number > 0, got 0"):
+        load_train_config(None, ["env.robot_cfg={max_acc_w=0}"])
+
+
 def test_resume_may_change_the_thread_count_only(tmp_path):
     cfg = load_train_config(None, TINY)
     train(cfg, tmp_path / "r", progress=False, stop_at=170)
