@@ -19,6 +19,8 @@ _REGISTRY: dict[str, tuple[str, str, str | None]] = {
     "social": ("ssw.policies.ddpg", "DDPGPolicy", "social"),
     # A departure from the paper: the actor outputs (v, omega) (NetConfig.action_mode "vw").
     "ego-vw": ("ssw.policies.ddpg", "DDPGPolicy", "ego_vw"),
+    # ... and its social fine-tune, with R_s at 5x the paper's scale (env.reward_cfg).
+    "social-vw": ("ssw.policies.ddpg", "DDPGPolicy", "social_vw"),
     "greedy": ("ssw.policies.greedy", "GreedyPolicy", None),
     "dwa": ("ssw.policies.dwa", "DWAPolicy", None),
     "cadrl": ("ssw.policies.cadrl", "CADRLPolicy", "cadrl"),

@@ -202,11 +202,12 @@ def test_trainer_drives_the_vw_env_within_the_box(tmp_path, monkeypatch):
         )
 
 
-def test_shipped_vw_policy_loads_by_name_and_drives_within_its_box():
+@pytest.mark.parametrize("name", ["ego-vw", "social-vw"])
+def test_shipped_vw_policy_loads_by_name_and_drives_within_its_box(name):
     from ssw.policies import make_policy
 
-    pol = make_policy("ego-vw")
-    assert pol.name == "ego-vw" and pol.net_cfg.action_mode == "vw"
+    pol = make_policy(name)
+    assert pol.name == name and pol.net_cfg.action_mode == "vw"
     scan, goal = _obs(8, cfg=pol.net_cfg)
     cmds = np.array(
         [pol.act({"scan": s.numpy(), "goal": g.numpy()}) for s, g in zip(scan, goal, strict=True)]
