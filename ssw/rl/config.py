@@ -62,13 +62,13 @@ class EnvConfig:
         if self.reward_cfg:
             from ssw.task.reward import RewardConfig
 
-            try:
+            known = sorted(f.name for f in fields(RewardConfig))
+            bad = sorted(set(self.reward_cfg) - set(known))
+            if bad:
+                raise ValueError(f"env.reward_cfg: unknown key(s) {bad}; known: {known}")
+            try:  # RewardConfig's own checks (a non-number fails its comparisons: TypeError)
                 RewardConfig(**self.reward_cfg)
-            except TypeError:
-                known = sorted(f.name for f in fields(RewardConfig))
-                bad = sorted(set(self.reward_cfg) - set(known))
-                raise ValueError(f"env.reward_cfg: unknown key(s) {bad}; known: {known}") from None
-            except ValueError as e:
+            except (TypeError, ValueError) as e:
                 raise ValueError(f"env.reward_cfg: {e}") from None
         if self.perturb:
             from ssw.envs.perturb import parse_perturb
