@@ -9,7 +9,9 @@ Paper-sized suites follow the paper's protocol (Evaluation, "In the simulator"):
 
 The ``-large`` variants run more scenes per group (200 maps; 50 per crowd group; 200 combined);
 their first scenes are the paper-sized suite's scenes (the seeds are a superset), so a large run
-extends a small one. Seeds come from the test split (``ssw.seeding.split_seed("test", i)``),
+extends a small one. ``crowd12-large`` runs the four size-12 crowd groups only, 200 scenes each,
+so that each crowd row of 12 has the 200+ episodes a quality target needs (at 50 scenes a row's
+95 % interval is about +-10 points); its first 50 per group are crowd-large's. Seeds come from the test split (``ssw.seeding.split_seed("test", i)``),
 never seen in training; each group has its own block of indices. The ``-val`` variants
 (100 maps; 25 per crowd group; 100 combined) draw the same groups from the validation split
 instead, away from the indices the trainer's periodic evaluation uses: they are for choosing
@@ -100,10 +102,14 @@ def _mapless(n: int) -> tuple[Group, ...]:
     return (Group("fixed-target", "mapless", _items({"fixed_target": True}), n, 0),)
 
 
-def _crowd(n: int) -> tuple[Group, ...]:
+def _crowd(n: int, sizes: tuple[int, ...] = CROWD_SIZES) -> tuple[Group, ...]:
     groups = []
     for i, scen in enumerate(CROWD_SCENARIOS):
         for j, size in enumerate(CROWD_SIZES):
+            if size not in sizes:
+                continue
+            # the block depends on (scenario, size) only, so a group's seeds are the same in
+            # every suite that holds it (crowd12-large extends crowd-large's size-12 groups)
             base = (10 + i * len(CROWD_SIZES) + j) * _GROUP_BLOCK
             cfg = _items({"scenario": scen, "n_pedestrians": size})
             groups.append(Group(f"{scen}-{size}", "crowd", cfg, n, base, scen, size))
@@ -135,6 +141,12 @@ def _build() -> dict[str, Suite]:
                 True,
             ),
             Suite("crowd-large", "4 scenarios x sizes 4/8/12, 50 runs each", _crowd(50), True),
+            Suite(
+                "crowd12-large",
+                "4 scenarios x size 12, 200 runs each (issue #4's 200+ episodes per row)",
+                _crowd(200, sizes=(12,)),
+                True,
+            ),
             Suite(
                 "combined", "static obstacles + crowd, 10 runs (Fig. 6-right)", _combined(10), False
             ),

@@ -90,3 +90,20 @@ def test_custom_suite_and_list_parsing():
     assert specs[0].cfg_dict() == {"n_pedestrians": 4}
     assert parse_list(["a,b", " c ,"]) == ["a", "b", "c"]
     assert parse_list(None) == []
+
+
+def test_crowd12_large_extends_crowd_large_size_12_rows_to_200_each():
+    big = get_suite("crowd12-large")
+    assert [(g.scenario, g.size, g.episodes) for g in big.groups] == [
+        (s, 12, 200) for s in CROWD_SCENARIOS
+    ]
+    assert big.crowd and big.episodes == 800
+    specs = episode_specs(big)
+    assert len({s.seed for s in specs}) == 800 and {seed_split(s.seed) for s in specs} == {"test"}
+    # crowd-large's size-12 scenes are its first 50 per row: one run extends the other
+    by_key = {(s.group, s.index): s for s in specs}
+    small12 = [s for s in episode_specs(get_suite("crowd-large")) if s.group.endswith("-12")]
+    assert len(small12) == 200
+    for s in small12:
+        b = by_key[(s.group, s.index)]
+        assert (b.seed, b.cfg, b.generator) == (s.seed, s.cfg, s.generator)
