@@ -11,13 +11,13 @@ The ``-large`` variants run more scenes per group (200 maps; 50 per crowd group;
 their first scenes are the paper-sized suite's scenes (the seeds are a superset), so a large run
 extends a small one. ``crowd12-large`` runs the four size-12 crowd groups only, 200 scenes each,
 so that each crowd row of 12 has the 200+ episodes a quality target needs (at 50 scenes a row's
-95 % interval is about +-10 points); its first 50 per group are crowd-large's. Seeds come from the test split (``ssw.seeding.split_seed("test", i)``),
-never seen in training; each group has its own block of indices. The ``-val`` variants
-(100 maps; 25 per crowd group; 100 combined) draw the same groups from the validation split
-instead, away from the indices the trainer's periodic evaluation uses: they are for choosing
-between checkpoints, so that the test suites stay untouched by that choice. CADRL needs the
-full state and cannot handle static obstacles, so, as in the paper, it runs on the crowd
-suites only.
+95 % interval is about +-10 points); its first 50 per group are crowd-large's. Seeds come from
+the test split (``ssw.seeding.split_seed("test", i)``), never seen in training; each group has
+its own block of indices. The ``-val`` variants (100 maps; 25 per crowd group; 100 combined)
+draw the same groups from the validation split instead, away from the indices the trainer's
+periodic evaluation uses: they are for choosing between checkpoints, so that the test suites
+stay untouched by that choice. CADRL needs the full state and cannot handle static obstacles,
+so, as in the paper, it runs on the crowd suites only.
 """
 
 from __future__ import annotations
@@ -143,7 +143,7 @@ def _build() -> dict[str, Suite]:
             Suite("crowd-large", "4 scenarios x sizes 4/8/12, 50 runs each", _crowd(50), True),
             Suite(
                 "crowd12-large",
-                "4 scenarios x size 12, 200 runs each (issue #4's 200+ episodes per row)",
+                "4 scenarios x size 12, 200 runs each (200+ episodes per crowd-12 row)",
                 _crowd(200, sizes=(12,)),
                 True,
             ),
