@@ -1,4 +1,5 @@
-"""Parameter average of policy snapshots of one run (see ssw.rl.averaging).
+"""Parameter average of policy snapshots of one run or of fine-tunes of one policy
+(see ssw.rl.averaging).
 
 python -m train.average_policies OUT.pt SNAP1.pt SNAP2.pt [...]
 """

@@ -1,4 +1,5 @@
-"""Parameter averaging of policy snapshots of one run (actor and critic weights).
+"""Parameter averaging of policy snapshots (actor and critic weights) of one run, or of
+fine-tunes of one policy.
 
 DDPG's policy moves a lot between nearby checkpoints (validation success of snapshots 70k
 steps apart differs by up to 8 points); the element-wise mean of several snapshots of the same
@@ -6,6 +7,11 @@ run (the same lineage, so the weights lie in one basin) is a steadier policy, as
 weight averaging (Izmailov et al. 2018). Measured here (session 5, ego run at reduced learning
 rates, 6 snapshots 1.415M-1.725M env steps): validation mapless / crowd / combined 90 / 65 / 51 %
 against 86-90 / 61-64 / 41-49 % for the snapshots themselves.
+
+Snapshots of several fine-tunes of one initial policy also share that basin (a "model soup",
+Wortsman et al. 2022): the shipped ego_vw (session 21) averages 6 late snapshots of each of two
+fine-tunes of the earlier ego_vw; validation mapless / crowd / combined 95 / 83 / 81 % against
+95 / 82 / 80 % and 94 / 84 / 73 % for each run's own 6-snapshot average (its model card).
 
     python -m train.average_policies OUT.pt SNAP1.pt SNAP2.pt ...
 """
