@@ -106,12 +106,22 @@ def read_robustness(eval_dir: str | os.PathLike[str], method: str) -> dict[str, 
     return {"command": command, "suites": sorted({r["suite"] for r in rows}), "rows": out}
 
 
-def init_lineage(init: str | None, max_depth: int = 8) -> list[dict[str, Any]]:
+def _identity(meta: dict[str, Any]) -> tuple[Any, ...]:
+    return tuple(meta.get(k) for k in ("policy", "env_steps", "updates", "wall_clock_s"))
+
+
+def init_lineage(
+    init: str | None, max_depth: int = 8, own_meta: dict[str, Any] | None = None
+) -> list[dict[str, Any]]:
     """The chain of checkpoints a run was initialised from (``config.init``, then that
     checkpoint's own ``init``, ...): what each contributed in env steps, updates and wall-clock.
-    A checkpoint no longer on disk ends the chain with ``"available": False``."""
+    A checkpoint no longer on disk ends the chain with ``"available": False``. So does a path
+    that now holds a later checkpoint, one already in the chain (or ``own_meta``'s): a
+    fine-tune shipped over the file it started from (assets/policies/ego_vw, session 21) would
+    otherwise count its own steps twice; ``"overwritten": True`` says so."""
     chain: list[dict[str, Any]] = []
     seen: set[str] = set()
+    known = {_identity(own_meta)} if own_meta else set()
     while init and init not in seen and len(chain) < max_depth:
         seen.add(init)
         try:
@@ -120,6 +130,10 @@ def init_lineage(init: str | None, max_depth: int = 8) -> list[dict[str, Any]]:
             chain.append({"checkpoint": init, "available": False})
             break
         meta = data.get("meta", {})
+        if _identity(meta) in known:
+            chain.append({"checkpoint": init, "available": False, "overwritten": True})
+            break
+        known.add(_identity(meta))
         chain.append(
             {
                 "checkpoint": init,
@@ -204,7 +218,7 @@ def write_model_card(
     }
     if meta.get("averaged_from"):  # a parameter average of snapshots (ssw.rl.averaging)
         card["averaged_from"] = meta["averaged_from"]
-    lineage = init_lineage((policy_ckpt.get("config") or {}).get("init"))
+    lineage = init_lineage((policy_ckpt.get("config") or {}).get("init"), own_meta=meta)
     if lineage:
         card["initialised_from"] = lineage
         steps = [meta.get("env_steps")] + [c.get("env_steps") for c in lineage]

@@ -141,6 +141,18 @@ def test_init_from_a_checkpoint(tmp_path):
     (parent,) = card["initialised_from"]
     assert parent["env_steps"] == 70 and parent["policy"] == "ego"
     assert card["lineage_env_steps"] == 70 + card["checkpoint_env_steps"]
+    # a fine-tune shipped over the file it started from: that path is not counted again
+    shutil.copy(tmp_path / "social" / "policy_last.pt", tmp_path / "ego" / "policy_last.pt")
+    export_policy(tmp_path / "social", tmp_path / "card2", "last")
+    card = json.loads((tmp_path / "card2" / "model_card.json").read_text())
+    assert card["initialised_from"] == [
+        {
+            "checkpoint": str(tmp_path / "ego" / "policy_last.pt"),
+            "available": False,
+            "overwritten": True,
+        }
+    ]
+    assert "lineage_env_steps" not in card
 
 
 def test_config_overrides_and_errors(tmp_path):
