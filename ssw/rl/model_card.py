@@ -106,7 +106,10 @@ def read_robustness(eval_dir: str | os.PathLike[str], method: str) -> dict[str, 
     return {"command": command, "suites": sorted({r["suite"] for r in rows}), "rows": out}
 
 
-def _identity(meta: dict[str, Any]) -> tuple[Any, ...]:
+def _identity(meta: dict[str, Any] | None) -> tuple[Any, ...] | None:
+    """What tells two checkpoints apart in a lineage; None for one without counters."""
+    if not meta or meta.get("env_steps") is None:
+        return None
     return tuple(meta.get(k) for k in ("policy", "env_steps", "updates", "wall_clock_s"))
 
 
@@ -121,7 +124,7 @@ def init_lineage(
     otherwise count its own steps twice; ``"overwritten": True`` says so."""
     chain: list[dict[str, Any]] = []
     seen: set[str] = set()
-    known = {_identity(own_meta)} if own_meta else set()
+    known = {_identity(own_meta)} - {None}
     while init and init not in seen and len(chain) < max_depth:
         seen.add(init)
         try:
@@ -130,10 +133,11 @@ def init_lineage(
             chain.append({"checkpoint": init, "available": False})
             break
         meta = data.get("meta", {})
-        if _identity(meta) in known:
+        ident = _identity(meta)
+        if ident is not None and ident in known:
             chain.append({"checkpoint": init, "available": False, "overwritten": True})
             break
-        known.add(_identity(meta))
+        known.add(ident)
         chain.append(
             {
                 "checkpoint": init,
