@@ -9,7 +9,7 @@ rates, 6 snapshots 1.415M-1.725M env steps): validation mapless / crowd / combin
 against 86-90 / 61-64 / 41-49 % for the snapshots themselves.
 
 Snapshots of several fine-tunes of one initial policy also share that basin (a "model soup",
-Wortsman et al. 2022): the shipped ego_vw (session 21) averages 6 late snapshots of each of two
+Wortsman et al. 2022): the ego_vw shipped in session 21 averaged 6 late snapshots of each of two
 fine-tunes of the earlier ego_vw; validation mapless / crowd / combined 95 / 83 / 81 % against
 95 / 82 / 80 % and 94 / 84 / 73 % for each run's own 6-snapshot average (its model card).
 
