@@ -6,9 +6,9 @@
 
 Without ``--config`` the policy's shipped config is used (train/configs/<policy>.toml).
 ``--set`` overrides config keys (dotted, TOML values: ``--set ddpg.actor_lr=3e-4``).
-``--resume`` continues the run in ``--run-dir`` from its last checkpoint (its own config; only
-``total_steps`` and ``max_wall_s`` may be raised and ``num_threads`` changed with ``--set``).
-Prints the run directory when done.
+``--resume`` continues the run in ``--run-dir`` from its last checkpoint with the run's own
+config (the checkpoint's): only ``total_steps``, ``max_wall_s`` and ``num_threads`` may be changed,
+with ``--set``; ``--config`` and ``--init`` do not apply. Prints the run directory when done.
 """
 
 from __future__ import annotations
@@ -16,8 +16,15 @@ from __future__ import annotations
 import argparse
 import importlib.util
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ssw.rl.config import TrainConfig
 
 POLICIES = ("ego", "social", "cadrl")
+#: The keys ``--set`` may change on ``--resume``: the run's length and the learner's thread count
+#: (a hardware setting). Everything else stays the run's own config.
+RESUME_KEYS = ("total_steps", "max_wall_s", "num_threads")
 
 
 def default_config(policy: str) -> Path:
@@ -76,21 +83,57 @@ def train_ddpg(
     from ssw.rl.config import load_train_config
     from ssw.rl.trainer import train
 
-    sets = list(overrides)
-    if init:
-        sets.append(f"init={_toml_str(init)}")
-    path = config or default_config(policy)
-    cfg = load_train_config(path, sets)
+    out = Path(run_dir or f"runs/{policy}")
+    if resume:
+        if config or init:
+            what = "--config" if config else "--init"
+            raise ValueError(
+                f"--resume continues {out} with the run's own config (its checkpoint); drop {what}"
+            )
+        cfg = resume_config(out, overrides)
+        path: str | Path = out / "checkpoint.pt"
+    else:
+        sets = list(overrides)
+        if init:
+            sets.append(f"init={_toml_str(init)}")
+        path = config or default_config(policy)
+        cfg = load_train_config(path, sets)
     if cfg.policy != policy:
         raise ValueError(f"{path}: policy = {cfg.policy!r}, but --policy {policy} was asked for")
     if policy == "social" and not cfg.init and not resume:
         raise ValueError(
             "--policy social needs --init <ego checkpoint> (the paper trains it from ego)"
         )
-    out = Path(run_dir or f"runs/{policy}")
     train(cfg, out, resume=resume, progress=not no_progress)
     print(out)
     return 0
+
+
+def resume_config(run_dir: Path, overrides: list[str]) -> TrainConfig:
+    """The TrainConfig a resumed run continues with: its checkpoint's, with ``--set`` applied to
+    the ``RESUME_KEYS`` only. (Built from a config file instead, a resume would silently take
+    that file's length and thread count: two 1-thread runs sharing 2 cores, resumed so, ran on
+    2 threads each at a third of their speed.)"""
+    from ssw.config import ConfigError
+    from ssw.rl.checkpoint import load_checkpoint
+    from ssw.rl.config import apply_overrides, train_config_from_dict
+
+    ckpt = run_dir / "checkpoint.pt"
+    for item in overrides:
+        key = item.split("=", 1)[0].strip()
+        if key not in RESUME_KEYS:
+            raise ValueError(
+                f"--resume --set {key}: only {', '.join(RESUME_KEYS)} may change; the rest is "
+                f"the run's own config ({ckpt})"
+            )
+    saved = load_checkpoint(ckpt, kind="train")["config"]
+    data = apply_overrides(saved, overrides, "--set")
+    try:
+        return train_config_from_dict(data, str(ckpt))
+    except ConfigError:
+        raise
+    except (ValueError, TypeError) as e:  # __post_init__ checks, e.g. num_threads=0
+        raise ConfigError(f"--set: {e}") from None
 
 
 def _toml_str(s: str) -> str:

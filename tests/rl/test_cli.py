@@ -55,3 +55,28 @@ def test_missing_init_checkpoint_names_the_file(tmp_path, capsys):
     )
     assert rc == 1
     assert str(missing) in capsys.readouterr().err
+
+
+def test_resume_keeps_the_runs_own_config(tmp_path, capsys):
+    # A resume once took the default config file's length and thread count (train/configs/
+    # ego.toml: 800k steps, 2 threads) over the run's own; only an explicit --set may change them.
+    import json
+
+    from ssw.rl.trainer import train
+    from tests.rl.test_trainer import TINY
+
+    run = tmp_path / "r"
+    train(load_train_config(None, TINY), run, progress=False, stop_at=120)
+    base = ["train", "--policy", "ego", "--resume", "--run-dir", str(run), "--no-progress"]
+    for extra, message in (
+        (["--set", "batch_size=8"], "--resume --set batch_size: only total_steps"),
+        (["--config", str(default_config("ego"))], "drop --config"),
+        (["--set", "num_threads=0"], "num_threads must be >= 1"),
+    ):
+        assert main([*base, *extra]) == 1
+        err = capsys.readouterr().err.strip()
+        assert message in err and len(err.splitlines()) == 1
+    assert main([*base, "--set", "max_wall_s=500"]) == 0
+    done = json.loads((run / "config.json").read_text())
+    assert (done["num_threads"], done["total_steps"], done["max_wall_s"]) == (1, 240, 500.0)
+    assert json.loads((run / "progress.json").read_text())["counters"]["step"] == 240
