@@ -81,7 +81,7 @@ def train_ddpg(
     no_progress: bool = False,
 ) -> int:
     from ssw.rl.config import load_train_config
-    from ssw.rl.trainer import train
+    from ssw.rl.trainer import CHECKPOINT, train
 
     out = Path(run_dir or f"runs/{policy}")
     if resume:
@@ -91,7 +91,7 @@ def train_ddpg(
                 f"--resume continues {out} with the run's own config (its checkpoint); drop {what}"
             )
         cfg = resume_config(out, overrides)
-        path: str | Path = out / "checkpoint.pt"
+        path: str | Path = out / CHECKPOINT
     else:
         sets = list(overrides)
         if init:
@@ -117,8 +117,9 @@ def resume_config(run_dir: Path, overrides: list[str]) -> TrainConfig:
     from ssw.config import ConfigError
     from ssw.rl.checkpoint import load_checkpoint
     from ssw.rl.config import apply_overrides, train_config_from_dict
+    from ssw.rl.trainer import CHECKPOINT
 
-    ckpt = run_dir / "checkpoint.pt"
+    ckpt = run_dir / CHECKPOINT
     for item in overrides:
         key = item.split("=", 1)[0].strip()
         if key not in RESUME_KEYS:
