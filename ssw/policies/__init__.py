@@ -2,6 +2,14 @@
 
 ``make_policy("ego")`` loads the shipped ego checkpoint; ``make_policy("path/to/ckpt.pt")`` loads
 any DDPG checkpoint; baselines by name. Heavy imports (torch) happen only for learned policies.
+
+The shipped learned pair (session 30's choice, a departure from the paper): ``ego`` and ``social``
+are the policies that meet issue #4's quality targets, whose actor outputs the command itself,
+(v [m/s], omega [rad/s]) (``NetConfig.action_mode`` "vw"; they were ``ego-vw`` / ``social-vw``
+before, names kept as aliases). The paper's action mapping, a = [a_x, a_y] in [-1.5, 1.5]^2, is
+``ego-paper`` / ``social-paper``: the same method with the paper's actor output, for reproducing
+it; on test it is far from the targets (combined 53 / 46 %, its model cards). Each name's
+checkpoint is assets/policies/<folder>/policy.pt with the folder in ``_REGISTRY``.
 """
 
 from __future__ import annotations
@@ -15,12 +23,17 @@ from ssw.policies.base import Policy
 
 #: name -> (module, class, shipped checkpoint folder under assets/policies or None)
 _REGISTRY: dict[str, tuple[str, str, str | None]] = {
+    # A departure from the paper: the actor outputs (v, omega) (NetConfig.action_mode "vw"),
+    # trained with a stricter R_e than the paper's (its model card).
     "ego": ("ssw.policies.ddpg", "DDPGPolicy", "ego"),
-    "social": ("ssw.policies.ddpg", "DDPGPolicy", "social"),
-    # A departure from the paper: the actor outputs (v, omega) (NetConfig.action_mode "vw").
-    "ego-vw": ("ssw.policies.ddpg", "DDPGPolicy", "ego_vw"),
     # ... and its social fine-tune, with R_s at 5x the paper's scale (env.reward_cfg).
-    "social-vw": ("ssw.policies.ddpg", "DDPGPolicy", "social_vw"),
+    "social": ("ssw.policies.ddpg", "DDPGPolicy", "social"),
+    # The paper's actor output a = [a_x, a_y] (NetConfig.action_mode "paper") and reward.
+    "ego-paper": ("ssw.policies.ddpg", "DDPGPolicy", "ego_paper"),
+    "social-paper": ("ssw.policies.ddpg", "DDPGPolicy", "social_paper"),
+    # The names of ego / social until session 30 (the same checkpoints).
+    "ego-vw": ("ssw.policies.ddpg", "DDPGPolicy", "ego"),
+    "social-vw": ("ssw.policies.ddpg", "DDPGPolicy", "social"),
     "greedy": ("ssw.policies.greedy", "GreedyPolicy", None),
     "dwa": ("ssw.policies.dwa", "DWAPolicy", None),
     "cadrl": ("ssw.policies.cadrl", "CADRLPolicy", "cadrl"),
@@ -32,8 +45,11 @@ POLICY_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
 
 def shipped_checkpoint(name: str) -> Path:
-    """Path of a shipped policy's checkpoint (assets/policies/<name>/policy.pt)."""
-    return asset_path("policies", name, "policy.pt")
+    """Path of a shipped policy's checkpoint, assets/policies/<folder>/policy.pt: the folder of
+    registry name ``name`` (``_REGISTRY``), else ``name`` itself taken as the folder."""
+    entry = _REGISTRY.get(name)
+    folder = entry[2] if entry is not None and entry[2] is not None else name
+    return asset_path("policies", folder, "policy.pt")
 
 
 def make_policy(name_or_path: str, **kwargs: Any) -> Policy:

@@ -19,7 +19,8 @@ from ssw.eval.critic_check import (
 from ssw.rl.checkpoint import CheckpointError
 
 ROOT = Path(__file__).resolve().parents[2]
-EGO = ROOT / "assets" / "policies" / "ego" / "policy.pt"
+# The paper-mode ego: its actions are in the paper's box and its R_e is the paper's (-10).
+EGO = ROOT / "assets" / "policies" / "ego_paper" / "policy.pt"
 
 
 def test_discounted_returns():

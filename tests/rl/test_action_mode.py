@@ -202,7 +202,7 @@ def test_trainer_drives_the_vw_env_within_the_box(tmp_path, monkeypatch):
         )
 
 
-@pytest.mark.parametrize("name", ["ego-vw", "social-vw"])
+@pytest.mark.parametrize("name", ["ego", "social", "ego-vw", "social-vw"])
 def test_shipped_vw_policy_loads_by_name_and_drives_within_its_box(name):
     from ssw.policies import make_policy
 
@@ -215,3 +215,18 @@ def test_shipped_vw_policy_loads_by_name_and_drives_within_its_box(name):
     assert (cmds[:, 0] >= 0.0).all() and (cmds[:, 0] <= 2.0).all()
     assert (np.abs(cmds[:, 1]) <= 4.0).all()
     assert np.ptp(cmds, axis=0).min() > 0.0  # the commands depend on the observation
+
+
+def test_shipped_names_point_at_their_folders():
+    """ego / social are the vw pair (ego-vw / social-vw: the same files); ego-paper /
+    social-paper the paper's action mapping (ssw.policies module doc)."""
+    from ssw.policies import make_policy, shipped_checkpoint
+
+    for alias, name in (("ego-vw", "ego"), ("social-vw", "social")):
+        assert shipped_checkpoint(alias) == shipped_checkpoint(name)
+        assert shipped_checkpoint(name).parent.name == name
+    for name, folder in (("ego-paper", "ego_paper"), ("social-paper", "social_paper")):
+        assert shipped_checkpoint(name).parent.name == folder
+        pol = make_policy(name)
+        assert pol.name == name and pol.net_cfg.action_mode == "paper"
+    assert shipped_checkpoint("ego").read_bytes() != shipped_checkpoint("ego-paper").read_bytes()
