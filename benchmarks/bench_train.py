@@ -7,8 +7,10 @@ conv's patches are cut from, ``ssw.rl.networks.scan_blocks``) and the update its
 the overlapping patches written by the buffer (the trainer's path before blocks); scan batches
 that the update turns into patches itself (torch's im2col); the textbook update that
 recomputes the critic's trunk for the actor loss; the trainer's update with torch's max-pool
-and conv gradient (without ``ssw.rl.conv_pool``). The buffer is filled with synthetic frames
-(the learner's cost does not depend on their content). Optionally (``--env``) also times env
+and conv gradient (without ``ssw.rl.conv_pool``); the trainer's update with the lighter scan
+trunk of ``train/configs/ego_2h.toml`` (8 channels, trunk 64; its file names the run it gave).
+The buffer is filled with synthetic frames (the learner's cost does not depend on their
+content). Optionally (``--env``) also times env
 steps/s of ``ssw/Train-v0``.
 
     python benchmarks/bench_train.py [--threads 2] [--updates 200] [--env]
@@ -20,6 +22,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -27,8 +30,11 @@ from host import host_line  # benchmarks/host.py, beside this script
 
 from ssw.rl import conv_pool
 from ssw.rl.buffer import ReplayBuffer
+from ssw.rl.config import load_train_config
 from ssw.rl.ddpg import DDPG, Batch, DDPGConfig
 from ssw.rl.networks import NetConfig, uses_blocks
+
+LIGHT_CONFIG = Path(__file__).resolve().parents[1] / "train" / "configs" / "ego_2h.toml"
 
 
 def fill(buf: ReplayBuffer, n: int, rng: np.random.Generator) -> None:
@@ -158,6 +164,15 @@ def main() -> None:
     finally:
         conv_pool.supported = supported
     print_result("trainer's, torch's max-pool + conv gradient (no conv_pool)", r)
+    # The lighter trunk of train/configs/ego_2h.toml (8 channels, trunk 64), the trainer's path.
+    light = load_train_config(LIGHT_CONFIG).net
+    agent_l = DDPG(light, DDPGConfig(), seed=0)
+    r = time_learner(agent_l, buf, args.updates, args.batch, args.n_step, True, uses_blocks(light))
+    print_result(
+        f"trainer's, {LIGHT_CONFIG.name}'s net ({light.conv_channels} channels, trunk "
+        f"{light.trunk_dim})",
+        r,
+    )
     n_act = sum(p.numel() for p in agent.actor.parameters())
     n_crit = sum(p.numel() for p in agent.critic.parameters())
     print(f"parameters: actor {n_act}, critic {n_crit}; net {dataclasses.asdict(net)}")

@@ -80,3 +80,16 @@ def test_resume_keeps_the_runs_own_config(tmp_path, capsys):
     done = json.loads((run / "config.json").read_text())
     assert (done["num_threads"], done["total_steps"], done["max_wall_s"]) == (1, 240, 500.0)
     assert json.loads((run / "progress.json").read_text())["counters"]["step"] == 240
+
+
+def test_every_config_file_loads():
+    """Each train/configs/*.toml is a valid TrainConfig (a typo in one fails here, not hours
+    into a run); ego_2h.toml's net is the light (v, omega) one it documents."""
+    from ssw.rl.config import load_train_config
+
+    files = sorted(default_config("ego").parent.glob("*.toml"))
+    assert {f.stem for f in files} >= {"ego", "social", "ego_vw_ft", "social_vw_ft", "ego_2h"}
+    cfgs = {f.stem: load_train_config(f) for f in files}
+    light = cfgs["ego_2h"].net
+    assert (light.action_mode, light.conv_channels, light.trunk_dim) == ("vw", 8, 64)
+    assert cfgs["ego_2h"].max_wall_s <= 7200 and cfgs["ego_2h"].num_threads == 2
