@@ -10,8 +10,7 @@ recomputes the critic's trunk for the actor loss; the trainer's update with torc
 and conv gradient (without ``ssw.rl.conv_pool``); the trainer's update with the lighter scan
 trunk of ``train/configs/ego_2h.toml`` (8 channels, trunk 64; its file names the run it gave).
 The buffer is filled with synthetic frames (the learner's cost does not depend on their
-content). Optionally (``--env``) also times env
-steps/s of ``ssw/Train-v0``.
+content). Optionally (``--env``) also times env steps/s of ``ssw/Train-v0``.
 
     python benchmarks/bench_train.py [--threads 2] [--updates 200] [--env]
                                      [--conv-channels 16] [--trunk-dim 128]

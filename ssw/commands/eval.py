@@ -168,7 +168,7 @@ def _print_lists() -> None:
         mark = "*" if name in DEFAULT_METHODS else " "
         note = ""
         if ckpt_of.get(name):
-            ck = pol.shipped_checkpoint(ckpt_of[name])
+            ck = pol.shipped_checkpoint(name)
             note = f"  (checkpoint {'present' if ck.exists() else 'missing'}: {ck})"
         print(f" {mark} {name}{note}")
     print("* = run by default")

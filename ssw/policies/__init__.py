@@ -46,7 +46,7 @@ POLICY_NAMES: tuple[str, ...] = tuple(_REGISTRY)
 
 def shipped_checkpoint(name: str) -> Path:
     """Path of a shipped policy's checkpoint, assets/policies/<folder>/policy.pt: the folder of
-    registry name ``name`` (``_REGISTRY``), else ``name`` itself taken as the folder."""
+    registry name ``name`` (``_REGISTRY``); a name without one (a baseline) is its own folder."""
     entry = _REGISTRY.get(name)
     folder = entry[2] if entry is not None and entry[2] is not None else name
     return asset_path("policies", folder, "policy.pt")
@@ -64,7 +64,7 @@ def make_policy(name_or_path: str, **kwargs: Any) -> Policy:
         if ckpt is None:
             policy = cls(**kwargs)
         else:
-            policy = cls.load(shipped_checkpoint(ckpt), **kwargs)
+            policy = cls.load(shipped_checkpoint(name_or_path), **kwargs)
         policy.name = name_or_path
         return policy
     p = Path(name_or_path)
