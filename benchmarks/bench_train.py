@@ -7,13 +7,16 @@ conv's patches are cut from, ``ssw.rl.networks.scan_blocks``) and the update its
 the overlapping patches written by the buffer (the trainer's path before blocks); scan batches
 that the update turns into patches itself (torch's im2col); the textbook update that
 recomputes the critic's trunk for the actor loss; the trainer's update with torch's max-pool
-and conv gradient (without ``ssw.rl.conv_pool``); the trainer's update with the lighter scan
-trunk of ``train/configs/ego_2h.toml`` (8 channels, trunk 64; its file names the run it gave).
+and conv gradient (without ``ssw.rl.conv_pool``); the trainer's update with the 16-channel,
+128-wide scan trunk of ``NetConfig``'s defaults (``ego-wide``'s). The net timed first is the
+shipped ``ego``'s (its checkpoint's NetConfig: the light trunk of ``train/configs/ego_2h.toml``,
+8 channels, trunk 64, the net whose from-scratch run met the mapless target in under 2 h);
+``--conv-channels`` / ``--trunk-dim`` change it.
 The buffer is filled with synthetic frames (the learner's cost does not depend on their
 content). Optionally (``--env``) also times env steps/s of ``ssw/Train-v0``.
 
     python benchmarks/bench_train.py [--threads 2] [--updates 200] [--env]
-                                     [--conv-channels 16] [--trunk-dim 128]
+                                     [--conv-channels 8] [--trunk-dim 64]
 """
 
 from __future__ import annotations
@@ -21,19 +24,16 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
 from host import host_line  # benchmarks/host.py, beside this script
 
+from ssw.policies import make_policy
 from ssw.rl import conv_pool
 from ssw.rl.buffer import ReplayBuffer
-from ssw.rl.config import load_train_config
 from ssw.rl.ddpg import DDPG, Batch, DDPGConfig
 from ssw.rl.networks import NetConfig, uses_blocks
-
-LIGHT_CONFIG = Path(__file__).resolve().parents[1] / "train" / "configs" / "ego_2h.toml"
 
 
 def fill(buf: ReplayBuffer, n: int, rng: np.random.Generator) -> None:
@@ -128,16 +128,23 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=128)
     ap.add_argument("--n-step", type=int, default=1)
     ap.add_argument("--env", action="store_true", help="also time env steps/s")
-    ap.add_argument("--conv-channels", type=int, default=NetConfig.conv_channels)
-    ap.add_argument("--trunk-dim", type=int, default=NetConfig.trunk_dim)
+    ap.add_argument("--conv-channels", type=int, help="default: the shipped ego's")
+    ap.add_argument("--trunk-dim", type=int, help="default: the shipped ego's")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    net = NetConfig(conv_channels=args.conv_channels, trunk_dim=args.trunk_dim)
+    net = make_policy("ego").net_cfg  # the shipped ego's (assets/policies/ego/policy.pt)
+    if args.conv_channels is not None:
+        net = dataclasses.replace(net, conv_channels=args.conv_channels)
+    if args.trunk_dim is not None:
+        net = dataclasses.replace(net, trunk_dim=args.trunk_dim)
     buf = ReplayBuffer(100_000, seed=0)
     fill(buf, 20_000, np.random.default_rng(0))
     buf.parallel = args.threads > 1  # as the trainer does
     print(host_line())
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, batch {args.batch}")
+    print(
+        f"net: {net.conv_channels} conv channels, trunk {net.trunk_dim} (the shipped ego's unless set)"
+    )
     print(
         f"replay: {buf.nbytes / buf.capacity:.0f} B per transition of capacity "
         f"-> {buf.nbytes / buf.capacity * 1e6 / 2**30:.2f} GiB per 1M transitions"
@@ -163,13 +170,15 @@ def main() -> None:
     finally:
         conv_pool.supported = supported
     print_result("trainer's, torch's max-pool + conv gradient (no conv_pool)", r)
-    # The lighter trunk of train/configs/ego_2h.toml (8 channels, trunk 64), the trainer's path.
-    light = load_train_config(LIGHT_CONFIG).net
-    agent_l = DDPG(light, DDPGConfig(), seed=0)
-    r = time_learner(agent_l, buf, args.updates, args.batch, args.n_step, True, uses_blocks(light))
+    # NetConfig's default trunk (16 channels, trunk 128: ego-wide's), the trainer's path.
+    wide = dataclasses.replace(
+        net, conv_channels=NetConfig.conv_channels, trunk_dim=NetConfig.trunk_dim
+    )
+    agent_w = DDPG(wide, DDPGConfig(), seed=0)
+    r = time_learner(agent_w, buf, args.updates, args.batch, args.n_step, True, uses_blocks(wide))
     print_result(
-        f"trainer's, {LIGHT_CONFIG.name}'s net ({light.conv_channels} channels, trunk "
-        f"{light.trunk_dim})",
+        f"trainer's, the default net ({wide.conv_channels} channels, trunk {wide.trunk_dim}: "
+        "ego-wide's)",
         r,
     )
     n_act = sum(p.numel() for p in agent.actor.parameters())

@@ -3,13 +3,16 @@
 ``make_policy("ego")`` loads the shipped ego checkpoint; ``make_policy("path/to/ckpt.pt")`` loads
 any DDPG checkpoint; baselines by name. Heavy imports (torch) happen only for learned policies.
 
-The shipped learned pair (session 30's choice, a departure from the paper): ``ego`` and ``social``
-are the policies that meet issue #4's quality targets, whose actor outputs the command itself,
-(v [m/s], omega [rad/s]) (``NetConfig.action_mode`` "vw"; they were ``ego-vw`` / ``social-vw``
-before, names kept as aliases). The paper's action mapping, a = [a_x, a_y] in [-1.5, 1.5]^2, is
-``ego-paper`` / ``social-paper``: the same method with the paper's actor output, for reproducing
-it; on test it is far from the targets (combined 53 / 46 %, its model cards). Each name's
-checkpoint is assets/policies/<folder>/policy.pt with the folder in ``_REGISTRY``.
+The shipped learned pair (session 32's choice, departures from the paper): ``ego`` and ``social``
+are the policies that meet issue #4's quality targets with the light scan trunk whose from-scratch
+training meets its 2-hour target (8 conv channels, a 64-wide trunk layer: train/configs/ego_2h.toml,
+eval/reports/ego_2h). Their actor outputs the command itself, (v [m/s], omega [rad/s])
+(``NetConfig.action_mode`` "vw"). ``ego-wide`` / ``social-wide`` are the 16-channel, 128-wide pair
+that was ``ego`` / ``social`` in sessions 30-31 (``ego-vw`` / ``social-vw`` before that: names kept
+as aliases of it); they meet the same targets. The paper's action mapping, a = [a_x, a_y] in
+[-1.5, 1.5]^2, is ``ego-paper`` / ``social-paper``: the same method with the paper's actor output,
+for reproducing it; on test it is far from the targets (combined 53 / 46 %, its model cards). Each
+name's checkpoint is assets/policies/<folder>/policy.pt with the folder in ``_REGISTRY``.
 """
 
 from __future__ import annotations
@@ -23,17 +26,20 @@ from ssw.policies.base import Policy
 
 #: name -> (module, class, shipped checkpoint folder under assets/policies or None)
 _REGISTRY: dict[str, tuple[str, str, str | None]] = {
-    # A departure from the paper: the actor outputs (v, omega) (NetConfig.action_mode "vw"),
-    # trained with a stricter R_e than the paper's (its model card).
+    # Departures from the paper: the actor outputs (v, omega) (NetConfig.action_mode "vw"), the
+    # light scan trunk (8 channels, trunk 64) and a stricter R_e than the paper's (its model card).
     "ego": ("ssw.policies.ddpg", "DDPGPolicy", "ego"),
     # ... and its social fine-tune, with R_s at 5x the paper's scale (env.reward_cfg).
     "social": ("ssw.policies.ddpg", "DDPGPolicy", "social"),
+    # The same recipe on the 16-channel, 128-wide trunk (ego / social in sessions 30-31).
+    "ego-wide": ("ssw.policies.ddpg", "DDPGPolicy", "ego_wide"),
+    "social-wide": ("ssw.policies.ddpg", "DDPGPolicy", "social_wide"),
     # The paper's actor output a = [a_x, a_y] (NetConfig.action_mode "paper") and reward.
     "ego-paper": ("ssw.policies.ddpg", "DDPGPolicy", "ego_paper"),
     "social-paper": ("ssw.policies.ddpg", "DDPGPolicy", "social_paper"),
-    # The names of ego / social until session 30 (the same checkpoints).
-    "ego-vw": ("ssw.policies.ddpg", "DDPGPolicy", "ego"),
-    "social-vw": ("ssw.policies.ddpg", "DDPGPolicy", "social"),
+    # The names of ego-wide / social-wide until session 30 (the same checkpoints).
+    "ego-vw": ("ssw.policies.ddpg", "DDPGPolicy", "ego_wide"),
+    "social-vw": ("ssw.policies.ddpg", "DDPGPolicy", "social_wide"),
     "greedy": ("ssw.policies.greedy", "GreedyPolicy", None),
     "dwa": ("ssw.policies.dwa", "DWAPolicy", None),
     "cadrl": ("ssw.policies.cadrl", "CADRLPolicy", "cadrl"),

@@ -202,7 +202,9 @@ def test_trainer_drives_the_vw_env_within_the_box(tmp_path, monkeypatch):
         )
 
 
-@pytest.mark.parametrize("name", ["ego", "social", "ego-vw", "social-vw"])
+@pytest.mark.parametrize(
+    "name", ["ego", "social", "ego-wide", "social-wide", "ego-vw", "social-vw"]
+)
 def test_shipped_vw_policy_loads_by_name_and_drives_within_its_box(name):
     from ssw.policies import make_policy
 
@@ -218,15 +220,42 @@ def test_shipped_vw_policy_loads_by_name_and_drives_within_its_box(name):
 
 
 def test_shipped_names_point_at_their_folders():
-    """ego / social are the vw pair (ego-vw / social-vw: the same files); ego-paper /
-    social-paper the paper's action mapping (ssw.policies module doc)."""
+    """ego / social are the light vw pair, ego-wide / social-wide the 16-channel one (ego-vw /
+    social-vw: its old names, the same files); ego-paper / social-paper the paper's action
+    mapping (ssw.policies module doc)."""
     from ssw.policies import make_policy, shipped_checkpoint
 
-    for alias, name in (("ego-vw", "ego"), ("social-vw", "social")):
-        assert shipped_checkpoint(alias) == shipped_checkpoint(name)
+    for name in ("ego", "social"):
         assert shipped_checkpoint(name).parent.name == name
+    for alias, name, folder in (
+        ("ego-vw", "ego-wide", "ego_wide"),
+        ("social-vw", "social-wide", "social_wide"),
+    ):
+        assert shipped_checkpoint(alias) == shipped_checkpoint(name)
+        assert shipped_checkpoint(name).parent.name == folder
     for name, folder in (("ego-paper", "ego_paper"), ("social-paper", "social_paper")):
         assert shipped_checkpoint(name).parent.name == folder
         pol = make_policy(name)
         assert pol.name == name and pol.net_cfg.action_mode == "paper"
-    assert shipped_checkpoint("ego").read_bytes() != shipped_checkpoint("ego-paper").read_bytes()
+    files = {
+        n: shipped_checkpoint(n).read_bytes() for n in ("ego", "social", "ego-wide", "ego-paper")
+    }
+    assert len(set(files.values())) == len(files)  # four different policies
+
+
+def test_shipped_ego_has_the_net_that_trains_in_two_hours():
+    """Issue #4 items 5 and 6 on one net: the shipped pair's scan trunk is train/configs/
+    ego_2h.toml's (the from-scratch run under 2 h that benchmarks/bench_train.py times first);
+    ego-wide / social-wide keep the default 16-channel trunk."""
+    from ssw.commands.train import default_config
+    from ssw.policies import make_policy
+
+    light = load_train_config(default_config("ego").parent / "ego_2h.toml").net
+    for name in ("ego", "social"):
+        net = make_policy(name).net_cfg
+        assert (
+            (net.conv_channels, net.trunk_dim) == (light.conv_channels, light.trunk_dim) == (8, 64)
+        )
+    for name in ("ego-wide", "social-wide"):
+        net = make_policy(name).net_cfg
+        assert (net.conv_channels, net.trunk_dim) == (NetConfig.conv_channels, NetConfig.trunk_dim)
